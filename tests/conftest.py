@@ -17,3 +17,32 @@ def make_catenary(span=50.0, n_spans=5, droppers=tuple(range(5, 50, 5)), t_mw=14
 @pytest.fixture
 def default_catenary():
     return make_catenary()
+
+
+from catstudy.catenary.smooth import SmoothStiffness  # noqa: E402
+from catstudy.catenary.statics import stiffness_table  # noqa: E402
+from catstudy.dynamics.contact import contact_model  # noqa: E402
+from catstudy.dynamics.pantograph import PantographParams  # noqa: E402
+from catstudy.dynamics.profile import StiffnessProfile  # noqa: E402
+from catstudy.dynamics.simulate import System  # noqa: E402
+
+MANABE = dict(m1=6.5, c1=120.0, k1=39000.0, m2=8.5, c2=30.0, k2=0.0, F2=54.0)
+
+
+def pantograph(**change):
+    return PantographParams(**{**MANABE, **change})
+
+
+@pytest.fixture(scope="session")
+def profiles():
+    """Smooth (Eq. 10) and nonsmooth stiffness profiles of the default catenary."""
+    tab = stiffness_table(make_catenary(), load=100.0, points=501)
+    smooth = SmoothStiffness.from_table(tab)
+    return {"SS": StiffnessProfile.from_function(smooth, tab.span),
+            "NS": StiffnessProfile.from_samples(tab.x, tab.k, tab.span), "smooth": smooth, "table": tab}
+
+
+def paper_system(profiles, model, **pan):
+    stiff, contact = {"SSNC": ("SS", "noncontact"), "SSWC": ("SS", "lagrange"),
+                      "NSNC": ("NS", "noncontact"), "NSWC": ("NS", "lagrange")}[model]
+    return System(pantograph(**pan), profiles[stiff], contact_model(contact))

@@ -1,0 +1,61 @@
+"""Pantograph (2-dof lumped) and catenary equivalent (1-dof) parameters, SI units."""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..errors import ParameterError
+
+
+@dataclass(frozen=True)
+class PantographParams:
+    """Head (1) and frame/base (2) of a 2-dof pantograph (paper Fig. 3)."""
+
+    m1: float  #: head mass [kg]
+    c1: float  #: head suspension damping [N s/m]
+    k1: float  #: head suspension stiffness [N/m]
+    m2: float  #: frame mass [kg]
+    c2: float  #: frame damping to the roof [N s/m]
+    k2: float  #: frame stiffness to the roof [N/m]
+    F2: float  #: static uplift force on the frame [N]
+    F1: float = 0.0  #: aerodynamic force on the head [N]
+    F2_amplitude: float = 0.0  #: harmonic part of the frame force, F2 + A sin(2 pi f t) [N]
+    F2_frequency: float = 0.0  #: its frequency f [Hz] (test-rig frequency responses)
+    name: str = "pantograph"
+
+    def validate(self) -> "PantographParams":
+        for key in ("m1", "m2"):
+            _check(f"pantograph.{key}", getattr(self, key), positive=True)
+        for key in ("c1", "k1", "c2", "k2"):
+            _check(f"pantograph.{key}", getattr(self, key), positive=False)
+        _check("pantograph.F2_frequency", self.F2_frequency, positive=False)
+        for key in ("F1", "F2", "F2_amplitude"):
+            v = getattr(self, key)
+            if not np.isfinite(v):
+                raise ParameterError(f"pantograph.{key}", v, "must be a finite force [N]")
+        return self
+
+
+@dataclass(frozen=True)
+class CatenaryDynamics:
+    """Equivalent 1-dof catenary at the contact point: mass, damping, lift force.
+    The paper sets all three to zero."""
+
+    m_c: float = 0.0  #: equivalent mass [kg]
+    c_c: float = 0.0  #: equivalent damping [N s/m]
+    F_c: float = 0.0  #: aerodynamic lift on the catenary [N]
+
+    def validate(self) -> "CatenaryDynamics":
+        _check("catenary.dynamics.m_c", self.m_c, positive=False)
+        _check("catenary.dynamics.c_c", self.c_c, positive=False)
+        if not np.isfinite(self.F_c):
+            raise ParameterError("catenary.dynamics.F_c", self.F_c, "must be a finite force [N]")
+        return self
+
+
+def _check(key, value, positive):
+    ok = isinstance(value, (int, float, np.floating, np.integer)) and np.isfinite(value)
+    ok = ok and (value > 0 if positive else value >= 0)
+    if not ok:
+        raise ParameterError(key, value, "must be a positive number" if positive else "must be >= 0")
