@@ -1,0 +1,170 @@
+"""Structured-config schemas (Hydra ConfigStore): a wrong type or an unknown key fails
+at compose time. Value checks (signs, ranges) are the physics validators' job."""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any, Dict, List, Optional
+
+from hydra.core.config_store import ConfigStore
+from omegaconf import MISSING
+
+
+@dataclass
+class WireConf:
+    tension: float = MISSING  # [N]
+    linear_mass: float = MISSING  # [kg/m]
+    clamp_mass: float = 0.0  # [kg]
+
+
+@dataclass
+class ContactWireConf(WireConf):
+    support: str = "free"  # free | fixed | spring
+    support_stiffness: float = 0.0  # [N/m]
+    presag: float = 0.0  # [m]
+
+
+@dataclass
+class DropperConf:
+    linear_mass: float = 0.0  # [kg/m]
+    tension_only: bool = False
+
+
+@dataclass
+class CatenaryDynamicsConf:
+    m_c: float = 0.0  # [kg]
+    c_c: float = 0.0  # [N s/m]
+    F_c: float = 0.0  # [N]
+
+
+@dataclass
+class CatenaryConf:
+    name: str = MISSING
+    span: float = MISSING  # [m]
+    n_spans: int = MISSING
+    droppers: List[float] = MISSING  # [m] within a span
+    messenger: WireConf = field(default_factory=WireConf)
+    contact_wire: ContactWireConf = field(default_factory=ContactWireConf)
+    dropper: DropperConf = field(default_factory=DropperConf)
+    system_height: float = MISSING  # [m]
+    gravity: float = 9.81  # [m/s^2]
+    dynamics: CatenaryDynamicsConf = field(default_factory=CatenaryDynamicsConf)
+    provenance: Dict[str, str] = field(default_factory=dict)
+
+
+@dataclass
+class PantographConf:
+    name: str = MISSING
+    m1: float = MISSING  # [kg]
+    c1: float = MISSING  # [N s/m]
+    k1: float = MISSING  # [N/m]
+    m2: float = MISSING  # [kg]
+    c2: float = MISSING  # [N s/m]
+    k2: float = MISSING  # [N/m]
+    F2: float = MISSING  # [N]
+    F1: float = 0.0  # [N]
+    F2_amplitude: float = 0.0  # [N]
+    F2_frequency: float = 0.0  # [Hz]
+    provenance: Dict[str, str] = field(default_factory=dict)
+
+
+@dataclass
+class StiffnessConf:
+    name: str = MISSING  # nonsmooth | smooth | constant
+    load: float = 100.0  # mu [N]
+    points: Any = 501  # count over the span, or positions [m]
+    span_index: Optional[int] = None  # default: centre span
+    k_max: Optional[float] = None  # [N/m] smooth: given directly (no catenary computation)
+    k_min: Optional[float] = None  # [N/m]
+    k0: Optional[float] = None  # [N/m] smooth/constant: mean stiffness
+    alpha: Optional[float] = None  # [-] smooth: variation coefficient
+
+
+@dataclass
+class ContactConf:
+    name: str = MISSING  # noncontact | lagrange | penalty
+    stiffness: float = 0.0  # penalty k_p [N/m]
+    damping: float = 0.0  # penalty c_p [N s/m]
+
+
+@dataclass
+class SolverConf:
+    name: str = "rk4"  # rk4 | reference
+    dt: float = 1e-4  # [s]
+    rtol: float = 1e-10  # reference only
+    atol: float = 1e-13  # reference only
+
+
+@dataclass
+class SimulationConf:
+    spans: int = 20
+    transient_spans: int = 10
+    lowpass_hz: Optional[float] = None  # [Hz], e.g. 20 (EN 50317)
+
+
+@dataclass
+class ParallelConf:
+    n_jobs: int = 1
+    backend: str = "loky"  # loky | dask | sequential
+    scheduler: Optional[str] = None  # dask scheduler address, e.g. tcp://127.0.0.1:8786
+    chunk_steps: float = 2.0e6  # integration steps per task (keeps joblib overhead < 5 %)
+    progress: bool = True
+
+
+@dataclass
+class StoreConf:
+    path: str = "results"
+    timeseries: bool = False  # also store time series, keyed by case_id
+    write: bool = True
+
+
+@dataclass
+class ReportConf:
+    out_dir: str = "reports/paper"
+    recompute: bool = True
+    timeseries_speeds_kmh: List[float] = field(default_factory=lambda: [210.0, 320.0])
+
+
+@dataclass
+class BoundConf:
+    low: float = MISSING
+    high: float = MISSING
+    log: bool = False
+
+
+@dataclass
+class OptimizeConf:
+    n_trials: int = 20
+    storage: Optional[str] = None  # any Optuna storage URL; default: SQLite in the store
+    study_name: str = "pantograph"
+    seed: int = 0
+    model: str = "NSWC"
+    objectives: List[str] = field(default_factory=lambda: ["worst_cv"])  # worst_cv | f_max | f_p2p
+    constraints: List[str] = field(default_factory=lambda: ["no_loss"])  # no_loss | f_min_positive
+    bounds: Dict[str, BoundConf] = field(default_factory=dict)
+    pruning: bool = True
+
+
+@dataclass
+class Config:
+    experiment: str = "default"
+    model: Optional[str] = None  # SSNC | SSWC | NSNC | NSWC, or derived from stiffness x contact
+    models: List[str] = field(default_factory=list)  # several models in one sweep
+    speed_kmh: float = 210.0
+    speeds_kmh: List[float] = field(default_factory=lambda: [100.0, 150.0, 250.0, 320.0])
+    grid: Dict[str, Any] = field(default_factory=dict)
+    grid_zip: bool = False
+    catenary: CatenaryConf = field(default_factory=CatenaryConf)
+    pantograph: PantographConf = field(default_factory=PantographConf)
+    stiffness: StiffnessConf = field(default_factory=StiffnessConf)
+    contact: ContactConf = field(default_factory=ContactConf)
+    solver: SolverConf = field(default_factory=SolverConf)
+    simulation: SimulationConf = field(default_factory=SimulationConf)
+    parallel: ParallelConf = field(default_factory=ParallelConf)
+    store: StoreConf = field(default_factory=StoreConf)
+    report: ReportConf = field(default_factory=ReportConf)
+    optimize: OptimizeConf = field(default_factory=OptimizeConf)
+
+
+def register() -> None:
+    cs = ConfigStore.instance()
+    cs.store(name="catstudy_schema", node=Config)

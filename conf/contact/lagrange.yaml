@@ -1,0 +1,2 @@
+# Lagrange multiplier with Kuhn-Tucker conditions (the paper's contact model).
+name: lagrange

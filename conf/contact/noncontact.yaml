@@ -1,0 +1,2 @@
+# Permanent contact: the contact force may go negative.
+name: noncontact

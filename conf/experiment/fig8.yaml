@@ -1,0 +1,7 @@
+# @package _global_
+# Contact-force time series of NSNC and SSNC at 210 and 320 km/h (stored, keyed by case_id).
+experiment: paper_timeseries
+models: [SSNC, NSNC]
+speeds_kmh: [210, 320]
+store:
+  timeseries: true

@@ -1,0 +1,9 @@
+# @package _global_
+# Fig. 9: NSWC against SSNC, maximum and peak-to-peak force against speed.
+# Shares the store partition of experiment=paper_sweep, so nothing is computed twice.
+defaults:
+  - override /sweep: paper_speeds
+experiment: paper_sweep
+models: [SSNC, NSWC]
+parallel:
+  n_jobs: -1
