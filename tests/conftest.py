@@ -46,3 +46,36 @@ def paper_system(profiles, model, **pan):
     stiff, contact = {"SSNC": ("SS", "noncontact"), "SSWC": ("SS", "lagrange"),
                       "NSNC": ("NS", "noncontact"), "NSWC": ("NS", "lagrange")}[model]
     return System(pantograph(**pan), profiles[stiff], contact_model(contact))
+
+
+import subprocess  # noqa: E402
+import sys  # noqa: E402
+from pathlib import Path  # noqa: E402
+
+from catstudy.cli import CONF_DIR  # noqa: E402
+
+REPO = Path(__file__).resolve().parents[1]
+
+
+def compose(overrides=(), return_hydra_config=False):
+    """The resolved config dict of conf/catstudy.yaml with overrides (Hydra compose API)."""
+    from hydra import compose as hcompose, initialize_config_dir
+    from omegaconf import OmegaConf
+
+    from catstudy.framework.schema import register
+
+    register()
+    with initialize_config_dir(config_dir=CONF_DIR, version_base="1.3"):
+        cfg = hcompose("catstudy", overrides=list(overrides), return_hydra_config=return_hydra_config)
+    if return_hydra_config:
+        return cfg
+    return OmegaConf.to_container(cfg, resolve=True)
+
+
+def run_cli(args, cwd, timeout=600, check=True):
+    """Run the console script in a subprocess; returns CompletedProcess."""
+    r = subprocess.run([sys.executable, "-m", "catstudy.cli", *args], cwd=cwd, capture_output=True, text=True,
+                       timeout=timeout)
+    if check and r.returncode != 0:
+        raise AssertionError(f"catstudy {' '.join(args)} failed ({r.returncode}):\n{r.stdout}\n{r.stderr}")
+    return r

@@ -63,7 +63,7 @@ def _smooth_given(st: dict, span: float) -> SmoothStiffness:
 def simulate(cfg: dict, out: Path) -> dict:
     case = grid.base_case(cfg)
     case["speed_kmh"] = float(cfg["speed_kmh"])
-    case["experiment"] = cfg.get("experiment", "default")
+    case["experiment"] = cfg.get("experiment_name", "default")
     build.validate_case(case)
     case["case_id"] = grid.case_id(case)
     prof, _ = build.stiffness_profile(case)

@@ -146,7 +146,7 @@ class OptimizeConf:
 
 @dataclass
 class Config:
-    experiment: str = "default"
+    experiment_name: str = "default"  # the store partition (and column "experiment")
     model: Optional[str] = None  # SSNC | SSWC | NSNC | NSWC, or derived from stiffness x contact
     models: List[str] = field(default_factory=list)  # several models in one sweep
     speed_kmh: float = 210.0

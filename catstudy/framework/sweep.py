@@ -15,7 +15,7 @@ def prepare(cfg: dict) -> list[dict]:
     cases = grid.expand(cfg)
     seen, out = set(), []
     for c in cases:
-        c["experiment"] = cfg.get("experiment", "default")
+        c["experiment"] = cfg.get("experiment_name", "default")
         build.validate_case(c)
         c["case_id"] = grid.case_id(c)
         c["profile_key"] = build.profile_key(c)

@@ -3,7 +3,7 @@
 # Shares the store partition of experiment=paper_sweep, so nothing is computed twice.
 defaults:
   - override /sweep: paper_speeds
-experiment: paper_sweep
+experiment_name: paper_sweep
 models: [SSNC, SSWC]
 parallel:
   n_jobs: -1

@@ -3,7 +3,7 @@
 # calibrated one, from the store (computed only when missing).
 defaults:
   - override /sweep: paper_speeds
-experiment: paper
+experiment_name: paper
 models: [SSNC, SSWC, NSNC, NSWC]
 parallel:
   n_jobs: -1
