@@ -102,11 +102,11 @@ def test_mean_force_over_whole_spans_equals_static_uplift(profiles, F1):
 
 def test_impact_conserves_momentum_and_loses_energy():
     P = System(pantograph(), StiffnessProfile.constant(3000.0), contact_model("lagrange"),
-               CatenaryDynamics(m_c=3.0)).parameter_vector()
-    s = np.array([0.0, -0.4, 0.0, 1.1, 0.0, 0.0])
+               CatenaryDynamics(m_c=3.0)).parameter_tuple()
+    s = (0.0, -0.4, 0.0, 1.1, 0.0, 0.0)
     before = P[K.M1] * s[3] + P[K.MC] * s[1]
     ke_before = 0.5 * P[K.M1] * s[3] ** 2 + 0.5 * P[K.MC] * s[1] ** 2
-    K.impact(s, P)
+    s = K.impact(s, P)
     assert P[K.M1] * s[3] + P[K.MC] * s[1] == pytest.approx(before, rel=1e-15)
     assert s[1] == s[3]
     assert 0.5 * (P[K.M1] + P[K.MC]) * s[3] ** 2 < ke_before
@@ -172,7 +172,23 @@ def test_dt_limit_is_the_rk4_stability_boundary():
     from catstudy.dynamics.simulate import static_state
     s0, mode = static_state(s)
     s0 = s0 + np.array([0, 0, 1e-3, 0, 0, 0])
-    P = s.parameter_vector()
+    P = s.parameter_tuple()
     for dt, bounded in ((0.99 * limit, True), (1.05 * limit, False)):
-        stats, mu, *_ = K.simulate_kernel(P, 0, s.stiffness.x, s.stiffness.k, 50.0, 10.0, dt, 20000, 0, s0, 1, True)
+        stats, mu, *_ = K.simulate_kernel(P, 0, s.stiffness.x, s.stiffness.k, s.stiffness.geometry(), 10.0, dt, 20000, 0,
+                                          tuple(s0), 1, True)
         assert (np.max(np.abs(mu)) < 1e3) == bounded, dt
+
+
+@pytest.mark.parametrize("offset", [0.0, 0.5])
+def test_kernel_stiffness_lookup_matches_periodic_interpolation(offset):
+    """O(1) uniform lookup and binary search both equal numpy's periodic interpolation."""
+    n, L = 40, 50.0
+    x = (np.arange(n) + offset) * L / n
+    k = 3000 + 1000 * np.cos(2 * np.pi * x / L) + 200 * np.sin(7 * x)
+    prof = StiffnessProfile(x, k, L)
+    geo = prof.geometry()
+    assert geo[2] > 0  # recognised as uniform
+    xq = np.linspace(-3.0, 3 * L + 1.3, 4001)
+    for g in (geo, np.array([L, 0.0, 0.0])):
+        got = np.array([K.stiffness_at(v, x, k, g) for v in xq])
+        np.testing.assert_allclose(got, prof(xq), rtol=1e-12)

@@ -49,6 +49,13 @@ class StiffnessProfile:
             return np.full_like(x, self.k[0])
         return np.interp(x, self.x, self.k, period=self.period)
 
+    def geometry(self) -> np.ndarray:
+        """(period, x0, dx) for the kernel; dx = 0 when the positions are not uniform."""
+        n = self.x.size
+        dx = self.period / n
+        uniform = n > 1 and np.allclose(np.diff(self.x), dx, rtol=1e-9, atol=0) and self.x[0] < dx
+        return np.array([self.period, self.x[0], dx if uniform else 0.0])
+
     @property
     def k_max(self) -> float:
         return float(self.k.max())

@@ -16,38 +16,35 @@ def simulate_reference(system: System, settings: SimulationSettings, rtol: float
     """Same case as :func:`catstudy.dynamics.simulate.simulate`, sampled at the same instants."""
     system.validate()
     settings.validate()
-    P = system.parameter_vector()
+    P = system.parameter_tuple()
     kind = int(system.contact.code)
     xs, ks, L = system.stiffness.x, system.stiffness.k, float(system.stiffness.period)
+    geo = system.stiffness.geometry()
     V = settings.speed
     n_steps, i_window = step_counts(settings, L)
     t_samples = np.arange(n_steps + 1) * settings.dt
     t_end = t_samples[-1]
     s, mode = static_state(system)
     mode = mode if kind == 1 else 1
-    s = s.copy()
-    K.project(0.0, s, mode, P, kind, xs, ks, L, V)
+    s = K.project_array(0.0, s, mode, P, kind, xs, ks, geo, V)
     force = np.zeros(n_steps + 1)
     contact = np.zeros(n_steps + 1, np.int8)
     state = np.zeros((n_steps + 1, 6))
-    d = np.empty(6)
     t, losses_in_window, i_next = 0.0, 0, 0
     while True:
         m = mode
 
         def rhs(tt, y):
-            out = np.empty(6)
-            K.deriv(tt, y, m, P, kind, xs, ks, L, V, out)
-            return out
+            return K.deriv_array(tt, y, m, P, kind, xs, ks, geo, V)[0]
 
         events = None
         if kind == 1:
             if m == 1:
                 def ev(tt, y):
-                    return K.deriv(tt, y, 1, P, kind, xs, ks, L, V, np.empty(6))
+                    return K.deriv_array(tt, y, 1, P, kind, xs, ks, geo, V)[1]
             else:
                 def ev(tt, y):
-                    return K.gap(tt, y, P, xs, ks, L, V)
+                    return K.gap_array(tt, y, P, xs, ks, geo, V)
             ev.terminal, ev.direction = True, -1
             events = [ev]
         t_eval = t_samples[i_next:]
@@ -56,12 +53,11 @@ def simulate_reference(system: System, settings: SimulationSettings, rtol: float
         if not sol.success:
             raise RuntimeError(f"reference integrator failed: {sol.message}")
         for j, tt in enumerate(sol.t):
-            y = sol.y[:, j].copy()
-            K.project(tt, y, m, P, kind, xs, ks, L, V)
-            mu = K.deriv(tt, y, m, P, kind, xs, ks, L, V, d)
+            y = K.project_array(tt, sol.y[:, j].copy(), m, P, kind, xs, ks, geo, V)
+            mu = K.deriv_array(tt, y, m, P, kind, xs, ks, geo, V)[1]
             force[i_next + j] = mu
             state[i_next + j] = y
-            contact[i_next + j] = K._in_contact(kind, m, mu)
+            contact[i_next + j] = K.in_contact(kind, m, mu)
         i_next += sol.t.size
         if sol.status != 1:
             break
@@ -73,8 +69,8 @@ def simulate_reference(system: System, settings: SimulationSettings, rtol: float
                 losses_in_window += 1
         else:
             mode = 1
-            K.impact(s, P)
-        K.project(t, s, mode, P, kind, xs, ks, L, V)
+            s = K.impact_array(s, P)
+        s = K.project_array(t, s, mode, P, kind, xs, ks, geo, V)
         if i_next > n_steps:
             break
     w = slice(i_window, None)

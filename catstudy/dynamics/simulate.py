@@ -47,6 +47,10 @@ class System:
         P[[K.FA, K.FF]] = p.F2_amplitude, p.F2_frequency
         return P
 
+    def parameter_tuple(self) -> tuple:
+        """The kernel's parameter tuple (see :mod:`catstudy.dynamics.kernel`)."""
+        return tuple(float(v) for v in self.parameter_vector())
+
     def eigenvalues(self) -> np.ndarray:
         """Eigenvalues [1/s] of every linear regime the integrator meets (contact and
         free, at k_min and k_max of the profile)."""
@@ -189,8 +193,9 @@ def simulate(system: System, settings: SimulationSettings, initial=None) -> Simu
     s0, mode0 = static_state(system) if initial is None else (np.asarray(initial[0], float), int(initial[1]))
     record = settings.record or settings.lowpass_hz is not None
     stats, mu, st, ct = K.simulate_kernel(
-        system.parameter_vector(), int(system.contact.code), system.stiffness.x, system.stiffness.k,
-        float(L), float(V), float(settings.dt), int(n_steps), int(i_window), s0, int(mode0), bool(record))
+        system.parameter_tuple(), int(system.contact.code), system.stiffness.x, system.stiffness.k,
+        system.stiffness.geometry(), float(V), float(settings.dt), int(n_steps), int(i_window),
+        tuple(float(v) for v in s0), int(mode0), bool(record))
     out = kernel_statistics(stats)
     if settings.lowpass_hz is not None:
         out.update(lowpass_statistics(mu[i_window:], settings.dt, settings.lowpass_hz))
