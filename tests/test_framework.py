@@ -157,7 +157,8 @@ def test_real_multirun_with_joblib_launcher(tmp_path):
 @pytest.mark.slow
 def test_kill_and_resume_equals_uninterrupted_run(tmp_path):
     args = ["sweep", "model=NSWC", "speeds_kmh=[60,70,80,90,100,110,120,130,140,150,160]", "simulation.spans=6",
-            "simulation.transient_spans=3", "parallel.chunk_steps=1", "parallel.progress=false", "experiment_name=kill"]
+            "simulation.transient_spans=3", "parallel.chunk_steps=1", "parallel.progress=false", "experiment_name=kill",
+            "store.flush_seconds=0"]
     run_cli(args + [f"store.path={tmp_path / 'ref'}", f"hydra.run.dir={tmp_path / 'r0'}"], cwd=tmp_path)
     killed = tmp_path / "killed"
     p = subprocess.Popen([sys.executable, "-m", "catstudy.cli", *args, f"store.path={killed}",

@@ -109,7 +109,7 @@ def rk4_dt_limit(system: System) -> float:
     lo, hi = 0.0, 10.0 / np.max(np.abs(lam))
     while stable(hi):
         lo, hi = hi, 2 * hi
-    for _ in range(60):
+    for _ in range(30):  # to ~1e-8 relative
         mid = 0.5 * (lo + hi)
         lo, hi = (mid, hi) if stable(mid) else (lo, mid)
     return lo

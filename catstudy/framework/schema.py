@@ -115,6 +115,7 @@ class StoreConf:
     path: str = "results"
     timeseries: bool = False  # also store time series, keyed by case_id
     write: bool = True
+    flush_seconds: float = 5.0  # results are written at least this often (what a kill can lose)
 
 
 @dataclass

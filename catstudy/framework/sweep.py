@@ -2,6 +2,7 @@
 (skipping what the store holds) -> store -> table."""
 from __future__ import annotations
 
+import time
 from pathlib import Path
 
 import pandas as pd
@@ -64,6 +65,15 @@ def run_sweep(cfg: dict, out_dir: Path | None = None, extra: dict | None = None)
         c["git_commit"] = commit
     profiles, _ = profiles_for(todo)
 
+    flush_s = float(store_cfg.get("flush_seconds", 5.0))
+    pending: list[dict] = []
+    last_flush = [time.monotonic()]
+
+    def flush():
+        store.write_cases(pending)
+        pending.clear()
+        last_flush[0] = time.monotonic()
+
     def on_result(results):
         rows = [r for r, _ in results]
         if store is None:
@@ -72,11 +82,17 @@ def run_sweep(cfg: dict, out_dir: Path | None = None, extra: dict | None = None)
         if want_ts:
             for row, ts in results:
                 store.write_timeseries(row["case_id"], row["experiment"], row["model"], ts)
-        store.write_cases(rows)
+        pending.extend(rows)
+        if time.monotonic() - last_flush[0] >= flush_s:
+            flush()
 
     par = cfg.get("parallel", {})
     chunked = grid.chunks(todo, float(par.get("chunk_steps", 2e6)), int(par.get("n_jobs", 1))) if todo else []
-    grid.execute(chunked, profiles, par, on_result, record_timeseries=want_ts)
+    try:
+        grid.execute(chunked, profiles, par, on_result, record_timeseries=want_ts)
+    finally:
+        if store is not None and pending:
+            flush()  # what finished is kept, even when the sweep is interrupted
     ids = [c["case_id"] for c in cases]
     df = load(store.path, experiment=cases[0]["experiment"]) if store is not None else pd.DataFrame(memory)
     df = df[df["case_id"].isin(ids)] if len(df) else df

@@ -1,0 +1,56 @@
+"""Benchmark: the paper sweep (324 cases) through the framework on this machine.
+
+Prints parallel efficiency on 2 cores (goal >= 80 %), the store-and-provenance overhead
+per case (goal < 5 % of compute), and the effect of chunking (one case per task against
+the default chunks of ~2e6 steps).
+
+    python benchmarks/grid.py
+"""
+import tempfile
+import time
+from pathlib import Path
+
+from _common import compose
+
+
+def timed_sweep(store, *overrides):
+    from catstudy.framework.sweep import run_sweep
+
+    cfg = compose(["experiment=paper_sweep", "parallel.progress=false", f"store.path={store}", *overrides])
+    t0 = time.perf_counter()
+    df = run_sweep(cfg)
+    return time.perf_counter() - t0, df
+
+
+def main():
+    from catstudy.framework.grid import warm_up
+    from catstudy.framework.sweep import prepare, profiles_for
+
+    warm_up()
+    t0 = time.perf_counter()
+    profiles_for(prepare(compose(["experiment=paper_sweep"])))
+    t_prof = time.perf_counter() - t0
+    with tempfile.TemporaryDirectory() as tmp:
+        tmp = Path(tmp)
+        t1, df1 = timed_sweep(tmp / "s1", "parallel.n_jobs=1")
+        compute = df1["wall_time_s"].sum()
+        t2, df2 = timed_sweep(tmp / "s2", "parallel.n_jobs=2")
+        t2_single, _ = timed_sweep(tmp / "s3", "parallel.n_jobs=2", "parallel.chunk_steps=1")
+        t_resume, _ = timed_sweep(tmp / "s1", "parallel.n_jobs=1")
+    n = len(df1)
+    same = (df1[["case_id", "f_max_N", "f_p2p_N"]].values == df2[["case_id", "f_max_N", "f_p2p_N"]].values).all()
+    print(f"paper sweep: {n} cases, {df1['steps'].sum() / 1e6:.1f} M steps")
+    print(f"1 core : {t1:6.2f} s wall; compute (sum of per-case wall) {compute:.2f} s")
+    print(f"2 cores: {t2:6.2f} s wall (default chunks)  -> parallel efficiency {t1 / (2 * t2) * 100:.1f} % (goal >= 80 %)")
+    print(f"2 cores: {t2_single:6.2f} s wall (one case per task) -> efficiency {t1 / (2 * t2_single) * 100:.1f} %; "
+          f"chunking gain {t2_single / t2:.2f}x")
+    overhead = t1 - compute - t_prof
+    print(f"stiffness profiles (nonsmooth table, computed once): {t_prof:.2f} s")
+    print(f"store + provenance + scheduling overhead: {overhead:.2f} s = {overhead / n * 1e3:.1f} ms per case "
+          f"= {overhead / compute * 100:.1f} % of compute (goal < 5 %)")
+    print(f"rerun against a complete store (resume, nothing to compute): {t_resume:.2f} s")
+    print(f"values identical across n_jobs=1 and n_jobs=2: {bool(same)}")
+
+
+if __name__ == "__main__":
+    main()
