@@ -123,6 +123,8 @@ class ReportConf:
     out_dir: str = "reports/paper"
     recompute: bool = True
     timeseries_speeds_kmh: List[float] = field(default_factory=lambda: [210.0, 320.0])
+    include_calibrated: bool = True  # also report conf/catenary/manabe_calibrated.yaml
+    source: Optional[str] = None  # any stored experiment: its force-against-speed figures only
 
 
 @dataclass
