@@ -62,6 +62,8 @@ def main(argv=None) -> None:
     register()
     # grid.<param>=[...] adds keys to an open dict: let users omit Hydra's "++"
     argv = [("++" + a) if a.startswith("grid.") else a for a in argv]
+    if name == "optimize" and not any(a.startswith(("optimize=", "experiment=")) for a in argv):
+        argv.insert(0, "optimize=pantograph")
     sys.argv = [f"catstudy-{name}", *argv, f"hydra.job.name={name}"]
 
     @hydra.main(config_path=CONF_DIR, config_name="catstudy", version_base="1.3")

@@ -8,6 +8,7 @@ defaults:
   - solver: rk4
   - sweep: quick
   - model: null
+  - optimize: null
   - experiment: null
   - _self_
 

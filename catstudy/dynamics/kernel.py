@@ -208,7 +208,7 @@ def _locate(t, s, h, d0, mode, P, kind, xs, ks, geo, V, f0, f1):
     return b if abs(fb) < abs(fa) else a
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def simulate_kernel(P, kind, xs, ks, geo, V, dt, n_steps, i_window, s0, mode0, record):
     """Integrate n_steps of dt from t = 0. Statistics over samples n >= i_window.
 

@@ -136,15 +136,18 @@ class BoundConf:
 
 @dataclass
 class OptimizeConf:
+    target: str = "pantograph"  # pantograph | catenary (calibration)
     n_trials: int = 20
-    storage: Optional[str] = None  # any Optuna storage URL; default: SQLite in the store
+    n_jobs: int = 1  # trials in threads
+    storage: Optional[str] = None  # any Optuna storage URL; default: SQLite optuna.db in store.path
     study_name: str = "pantograph"
     seed: int = 0
     model: str = "NSWC"
-    objectives: List[str] = field(default_factory=lambda: ["worst_cv"])  # worst_cv | f_max | f_p2p
+    objectives: List[str] = field(default_factory=lambda: ["worst_cv"])  # worst_cv | f_max | f_p2p | worst_stat_max
     constraints: List[str] = field(default_factory=lambda: ["no_loss"])  # no_loss | f_min_positive
     bounds: Dict[str, BoundConf] = field(default_factory=dict)
     pruning: bool = True
+    write_conf: bool = False  # calibration: also write conf/catenary/manabe_calibrated.yaml
 
 
 @dataclass

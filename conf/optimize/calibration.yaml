@@ -1,0 +1,25 @@
+# @package _global_
+# Calibration of the unpublished catenary data of the paper against its stated results
+# (catstudy.framework.analysis.PAPER_CLAIMS), on a coarser grid than the report:
+# speeds by 10 km/h, 12 spans with 6 discarded, 201-point stiffness table.
+experiment_name: calibration
+speeds_kmh: [50, 60, 70, 80, 90, 100, 110, 120, 130, 140, 150, 160, 170, 180, 190, 200, 210, 220, 230, 240, 250, 260, 270, 280, 290, 300, 310, 320, 330, 340, 350, 360, 370, 380, 390, 400, 410, 420, 430, 440, 450]
+simulation:
+  spans: 12
+  transient_spans: 6
+stiffness:
+  points: 201
+optimize:
+  target: catenary
+  n_trials: 60
+  n_jobs: 2
+  storage: null
+  study_name: calibrate_manabe
+  seed: 0
+  pruning: false
+  write_conf: false     # true: also write conf/catenary/manabe_calibrated.yaml
+  bounds:
+    messenger_tension: {low: 9800.0, high: 19600.0}     # [N] 1.0-2.0 tf, typical of simple catenaries
+    contact_wire_tension: {low: 9800.0, high: 19600.0}  # [N]
+    support_stiffness: {low: 10.0, high: 100000.0, log: true}  # [N/m] steady arm at the poles (10 ~ free)
+    first_dropper: {low: 2.5, high: 8.0}               # [m] first dropper from the pole; the rest evenly spaced
