@@ -64,6 +64,8 @@ def main(argv=None) -> None:
     argv = [("++" + a) if a.startswith("grid.") else a for a in argv]
     if name == "optimize" and not any(a.startswith(("optimize=", "experiment=")) for a in argv):
         argv.insert(0, "optimize=pantograph")
+    if name == "report" and not any(a.startswith("experiment=") for a in argv):
+        argv.insert(0, "experiment=paper")
     sys.argv = [f"catstudy-{name}", *argv, f"hydra.job.name={name}"]
 
     @hydra.main(config_path=CONF_DIR, config_name="catstudy", version_base="1.3")

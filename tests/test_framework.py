@@ -211,3 +211,13 @@ def test_stiffness_and_simulate_commands_write_their_files(tmp_path):
     ts = pd.read_parquet(tmp_path / "s" / "timeseries.parquet")
     assert {"t_s", "x_m", "f_N", "contact"} <= set(ts.columns) and (ts["f_N"] >= 0).all()
     assert (tmp_path / "s" / "force.png").stat().st_size > 1000
+
+
+def test_results_load_public_api(tmp_path):
+    from catstudy.results import load as public_load
+
+    run_sweep(compose(QUICK + [f"store.path={tmp_path}", "speeds_kmh=[150,250]", "model=SSWC"]))
+    df = public_load(tmp_path, model="SSWC", speed_kmh=[150.0])
+    assert len(df) == 1 and df["speed_kmh"].iloc[0] == 150.0
+    with pytest.raises(KeyError):
+        public_load(tmp_path, no_such_column=1)

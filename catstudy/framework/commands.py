@@ -23,26 +23,25 @@ def stiffness_summary(table, smooth) -> dict:
 
 
 def stiffness(cfg: dict, out: Path) -> dict:
+    """Nonsmooth table and its Eq. 10 fit; or, for a smooth/constant stiffness given
+    directly, that profile alone (no catenary computation)."""
     case = grid.base_case(cfg)
     st = case["stiffness"]
-    frames = []
     summary = {}
-    if build.needs_catenary({**st, "name": "smooth"} if st["name"] == "constant" else st) or st["name"] == "nonsmooth":
+    if build.needs_catenary(st):
         build.catenary_params(case)
         table = build.nonsmooth_table(case)
-        given = st["name"] == "smooth" and not build.needs_catenary(st)
-        smooth = _smooth_given(st, table.span) if given else SmoothStiffness.from_table(table)
-        frames.append(pd.DataFrame({"x_m": table.x, "k_N_per_m": table.k, "model": "nonsmooth"}))
-        frames.append(pd.DataFrame({"x_m": table.x, "k_N_per_m": smooth(table.x), "model": "smooth"}))
+        smooth = SmoothStiffness.from_table(table)
+        df = pd.concat([pd.DataFrame({"x_m": table.x, "k_N_per_m": table.k, "model": "nonsmooth"}),
+                        pd.DataFrame({"x_m": table.x, "k_N_per_m": smooth(table.x), "model": "smooth"})],
+                       ignore_index=True)
         summary = stiffness_summary(table, smooth)
         plots.stiffness_figure(table.x, table.k, smooth(table.x), out / "fig4_stiffness.png",
                                droppers=case["catenary"]["droppers"])
     else:
-        span = float(case["catenary"]["span"])
         prof, _ = build.stiffness_profile(case)
-        x = np.linspace(0, span, 501)
-        frames.append(pd.DataFrame({"x_m": x, "k_N_per_m": prof(x), "model": st["name"]}))
-    df = pd.concat(frames, ignore_index=True)
+        x = np.linspace(0, prof.period, 501)
+        df = pd.DataFrame({"x_m": x, "k_N_per_m": prof(x), "model": st["name"]})
     atomic_write_parquet(df, out / "stiffness.parquet")
     atomic_write_text(json.dumps(summary, indent=2), out / "stiffness_summary.json")
     if summary:
@@ -52,12 +51,6 @@ def stiffness(cfg: dict, out: Path) -> dict:
               f"{summary['newton_iterations_per_position']:.2f} Newton iterations each)")
     print(f"wrote {out / 'stiffness.parquet'}")
     return summary
-
-
-def _smooth_given(st: dict, span: float) -> SmoothStiffness:
-    if st.get("k_max") is not None and st.get("k_min") is not None:
-        return SmoothStiffness.from_extremes(float(st["k_max"]), float(st["k_min"]), span)
-    return SmoothStiffness(float(st["k0"]), float(st["alpha"]), span)
 
 
 def simulate(cfg: dict, out: Path) -> dict:

@@ -205,6 +205,17 @@ def _mismatch_text(tables) -> str:
         items = "; ".join(f"{r['claim']} ({'not found' if not np.isfinite(r['catstudy']) else _fmt(r['catstudy'], r['unit'])} "
                           f"vs {_fmt(r['paper'], r['unit'])} {r['unit']})" for _, r in bad.iterrows())
         out.append(f"- **{lb}**: more than 10 % off or not found: {items}.")
+    cal = tables.get("calibrated")
+    if cal is not None:
+        r = cal.set_index("key").loc["stiffness_ratio"]
+        dyn = cal[~cal["key"].str.startswith("stiffness")]["deviation"].abs()
+        if abs(r["deviation"]) > 0.10 and np.isfinite(dyn).all() and dyn.max() <= 0.12:
+            out.append(f"- The calibrated set meets the dynamic statements (all within {dyn.max() * 100:.0f} %) only with "
+                       f"a stiffness contrast the paper does not report: mean smooth / mean nonsmooth = "
+                       f"{r['catstudy']:.2f} against 1.2. With tensions, steady-arm stiffness and the first-dropper "
+                       "position as the only free data, the paper's static and dynamic statements are not met "
+                       "together; its catenary must differ in data it does not give (span, dropper count, "
+                       "masses, the load of its stiffness computation).")
     out.append("- The paper's catenary (Manabe & Fujii 1989) is not published; the reconstruction is a typical "
                "Japanese simple catenary, and the calibrated set fits only tensions, steady-arm stiffness and "
                "dropper layout within physical ranges. The model itself (Eq. 9, Table 1) is not bent to match.")

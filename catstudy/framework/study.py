@@ -301,6 +301,11 @@ def calibrated_catenary(base: dict, params: dict) -> dict:
     return cat
 
 
+CALIBRATED_PROVENANCE = {"messenger_tension": ["messenger.tension"], "contact_wire_tension": ["contact_wire.tension"],
+                         "support_stiffness": ["contact_wire.support", "contact_wire.support_stiffness"],
+                         "first_dropper": ["droppers"]}
+
+
 class CalibrationObjective:
     def __init__(self, cfg: dict, store: Store | None):
         self.cfg, self.store = cfg, store
@@ -369,8 +374,10 @@ def run_calibration(cfg: dict, out: Path):
     prov = dict(cat.get("provenance") or {})
     for key, v in params.items():
         b = opt["bounds"][key]
-        prov[key] = (f"calibrated: {v:.6g} (range {b['low']:g}-{b['high']:g}), study {opt['study_name']} "
-                     f"trial {best.number}")
+        note = (f"calibrated: {key} = {v:.6g} (range {b['low']:g}-{b['high']:g}), study {opt['study_name']} "
+                f"trial {best.number}")
+        for target in CALIBRATED_PROVENANCE[key]:
+            prov[target] = note
     prov["calibration_loss"] = (f"{loss:.4f} on the calibration grid ({cfg['simulation']['spans']} spans, "
                                 f"{len(cfg['speeds_kmh'])} speeds); reconstruction: {base_loss:.4f}")
     for _, r in claims.iterrows():
