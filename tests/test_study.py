@@ -37,7 +37,9 @@ def test_tiny_study_runs_and_resumes(tmp_path):
     from catstudy.framework.store import load
 
     df = load(tmp_path / "store", experiment="optimize")
-    assert set(df["trial"]) >= {0, 1, 2}
+    assert set(df["trial"]) == set(range(5))
+    params = [tuple(sorted(t.params.items())) for t in _study(tmp_path).trials]
+    assert len(set(params)) == 5  # the resumed study does not replay its first trials
 
 
 def test_best_design_yaml_composes_and_reproduces_objective(tmp_path):

@@ -170,19 +170,25 @@ class PantographObjective:
 
 
 def make_study(cfg: dict, out: Path, n_objectives: int, constraints: bool):
+    """Create or resume the study. The sampler's seed is ``optimize.seed`` plus the number
+    of trials already stored, so a resumed study is reproducible but does not replay the
+    trials it already has."""
     opt = cfg["optimize"]
+
     def cons(t):
         return t.user_attrs.get("constraints", [1.0])
 
-    cfunc = cons if constraints and not NATIVE_CONSTRAINTS else None
-    if n_objectives > 1:
-        sampler = optuna.samplers.NSGAIISampler(seed=opt["seed"], constraints_func=cfunc)
-    else:
-        sampler = optuna.samplers.TPESampler(seed=opt["seed"], constraints_func=cfunc, n_startup_trials=10)
     pruner = optuna.pruners.MedianPruner(n_startup_trials=5, n_warmup_steps=2) if (
         opt.get("pruning", True) and n_objectives == 1) else optuna.pruners.NopPruner()
-    return optuna.create_study(study_name=opt["study_name"], storage=storage_url(cfg, out), sampler=sampler,
-                               pruner=pruner, directions=["minimize"] * n_objectives, load_if_exists=True)
+    study = optuna.create_study(study_name=opt["study_name"], storage=storage_url(cfg, out), pruner=pruner,
+                                directions=["minimize"] * n_objectives, load_if_exists=True)
+    seed = int(opt["seed"]) + len(study.trials)
+    cfunc = cons if constraints and not NATIVE_CONSTRAINTS else None
+    if n_objectives > 1:
+        study.sampler = optuna.samplers.NSGAIISampler(seed=seed, constraints_func=cfunc)
+    else:
+        study.sampler = optuna.samplers.TPESampler(seed=seed, constraints_func=cfunc, n_startup_trials=10)
+    return study
 
 
 def run_study(cfg: dict, out: Path):
