@@ -192,3 +192,22 @@ def test_kernel_stiffness_lookup_matches_periodic_interpolation(offset):
     for g in (geo, np.array([L, 0.0, 0.0])):
         got = np.array([K.stiffness_at(v, x, k, g) for v in xq])
         np.testing.assert_allclose(got, prof(xq), rtol=1e-12)
+
+
+def test_lowpass_statistics_keep_slow_and_remove_fast_oscillations():
+    """0-20 Hz filter (EN 50317 practice) on a synthetic force: 3 Hz passes, 70 Hz is removed."""
+    from catstudy.dynamics.simulate import lowpass_statistics
+
+    dt = 1e-4
+    t = np.arange(0, 10, dt)
+    f = 54 + 10 * np.sin(2 * np.pi * 3 * t) + 8 * np.sin(2 * np.pi * 70 * t)
+    st = lowpass_statistics(f, dt, 20.0)
+    assert (st["f_max_lp_N"] - st["f_min_lp_N"]) / 2 == pytest.approx(10.0, rel=5e-3)
+    assert st["f_mean_lp_N"] == pytest.approx(54.0, rel=1e-4)  # filtfilt edge padding
+    assert st["f_std_lp_N"] == pytest.approx(10 / np.sqrt(2), rel=5e-3)
+
+
+def test_simulation_returns_lowpass_columns(profiles):
+    r = simulate(paper_system(profiles, "NSWC"), SimulationSettings(250.0, spans=4, transient_spans=2, lowpass_hz=20.0))
+    assert r.stats["f_max_lp_N"] < r.stats["f_max_N"]  # the dropper peaks are above 20 Hz
+    assert r.stats["f_mean_lp_N"] == pytest.approx(r.stats["f_mean_N"], rel=1e-3)

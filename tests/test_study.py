@@ -117,3 +117,14 @@ def test_calibration_writes_a_catenary_with_loss_and_provenance(tmp_path):
     from catstudy.catenary.parameters import catenary_from_dict
 
     catenary_from_dict({k: v for k, v in doc.items() if k not in ("provenance", "dynamics")}).validate()
+
+
+def test_multi_objective_study_draws_a_pareto_front(tmp_path):
+    cfg = _cfg(tmp_path, "optimize.n_trials=4", "optimize.objectives=[worst_cv,f_max]",
+               "optimize.study_name=mo")
+    summary = st.run_study(cfg, tmp_path / "run")
+    study = _study(tmp_path, "mo")
+    assert len(study.directions) == 2 and len(study.trials) == 4
+    assert (tmp_path / "run" / "pareto.png").stat().st_size > 0
+    if summary["best"] is not None:
+        assert len(summary["best"]["values"]) == 2

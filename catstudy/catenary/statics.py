@@ -362,10 +362,10 @@ def stiffness_table(p: CatenaryParams, load: float = 100.0, points=201, span_ind
     else:
         x = positions_within(p.span, points)
     x0 = span_index * p.span
-    model = DeformedModel(eq if eq is not None else initial_equilibrium(p, **tol))
     for xi in x:  # validate every position before any work
         if ends_fixed and (np.isclose(xi, 0, atol=1e-9) or np.isclose(xi, p.span, atol=1e-9)):
             raise ParameterError("stiffness.points", float(xi), "a load on a fixed point of the contact wire has no finite uplift")
+    model = DeformedModel(eq if eq is not None else initial_equilibrium(p, **tol))
     k = np.empty(x.size)
     iters = np.empty(x.size, int)
     nslack = np.empty(x.size, int)
