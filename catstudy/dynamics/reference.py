@@ -7,8 +7,7 @@ import numpy as np
 from scipy.integrate import solve_ivp
 
 from . import kernel as K
-from .simulate import (SimulationResult, SimulationSettings, System, kernel_statistics, static_state,
-                       step_counts, window_statistics)
+from .simulate import SimulationResult, SimulationSettings, System, static_state, step_counts, window_statistics
 
 
 def simulate_reference(system: System, settings: SimulationSettings, rtol: float = 1e-10,
@@ -83,5 +82,3 @@ def simulate_reference(system: System, settings: SimulationSettings, rtol: float
     t = t_samples
     return SimulationResult(stats, t, V * t, force, state, contact, steps=n_steps)
 
-
-__all__ = ["simulate_reference", "kernel_statistics"]

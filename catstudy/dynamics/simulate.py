@@ -52,38 +52,28 @@ class System:
         return tuple(float(v) for v in self.parameter_vector())
 
     def eigenvalues(self) -> np.ndarray:
-        """Eigenvalues [1/s] of every linear regime the integrator meets (contact and
+        """Eigenvalues [1/s] of every linear regime the integrator meets (in contact and
         free, at k_min and k_max of the profile)."""
-        p, c = self.pantograph, self.catenary
-        lams = []
+        p, c, ct = self.pantograph, self.catenary, self.contact
+        head_frame_C = np.array([[p.c1, -p.c1], [-p.c1, p.c1 + p.c2]])
+        head_frame_K = np.array([[p.k1, -p.k1], [-p.k1, p.k1 + p.k2]])
+        lams = [_second_order_eigs(np.diag([p.m1, p.m2]), head_frame_C, head_frame_K)]  # free flight
         for k in (self.stiffness.k_min, self.stiffness.k_max):
-            frame = ([p.m2], [[p.c1 + p.c2]], [[p.k1 + p.k2]])
-            # contact: head and catenary point move together
-            M = np.diag([p.m1 + c.m_c, p.m2])
-            C = np.array([[p.c1 + c.c_c, -p.c1], [-p.c1, p.c1 + p.c2]])
-            Kk = np.array([[p.k1 + k, -p.k1], [-p.k1, p.k1 + p.k2]])
-            if self.contact.code == 2:  # penalty: series spring (massless) or 3-dof
-                if c.m_c > 0:
-                    M = np.diag([c.m_c, p.m1, p.m2])
-                    C = np.array([[c.c_c + self.contact.damping, -self.contact.damping, 0],
-                                  [-self.contact.damping, p.c1 + self.contact.damping, -p.c1],
-                                  [0, -p.c1, p.c1 + p.c2]])
-                    kp = self.contact.stiffness
-                    Kk = np.array([[k + kp, -kp, 0], [-kp, p.k1 + kp, -p.k1], [0, -p.k1, p.k1 + p.k2]])
-                else:
-                    ks = k * self.contact.stiffness / (k + self.contact.stiffness)
-                    Kk = np.array([[p.k1 + ks, -p.k1], [-p.k1, p.k1 + p.k2]])
-                    C = np.array([[p.c1 + c.c_c, -p.c1], [-p.c1, p.c1 + p.c2]])
-                    M = np.diag([p.m1, p.m2])
+            if ct.code == 2 and c.m_c > 0:  # penalty: catenary point, head, frame
+                kp, cp = ct.stiffness, ct.damping
+                M = np.diag([c.m_c, p.m1, p.m2])
+                C = np.array([[c.c_c + cp, -cp, 0], [-cp, p.c1 + cp, -p.c1], [0, -p.c1, p.c1 + p.c2]])
+                Kk = np.array([[k + kp, -kp, 0], [-kp, p.k1 + kp, -p.k1], [0, -p.k1, p.k1 + p.k2]])
+            else:  # the head carries the catenary (bilateral) or a series spring (massless penalty)
+                kc = k * ct.stiffness / (k + ct.stiffness) if ct.code == 2 else k
+                M = np.diag([p.m1 + (c.m_c if ct.code != 2 else 0.0), p.m2])
+                C = head_frame_C + np.diag([c.c_c if ct.code != 2 else 0.0, 0.0])
+                Kk = head_frame_K + np.diag([kc, 0.0])
             lams.append(_second_order_eigs(M, C, Kk))
-            # free flight: head + frame, and the catenary point alone
-            lams.append(_second_order_eigs(np.diag([p.m1, p.m2]),
-                                           np.array([[p.c1, -p.c1], [-p.c1, p.c1 + p.c2]]),
-                                           np.array([[p.k1, -p.k1], [-p.k1, p.k1 + p.k2]])))
-            if c.m_c > 0:
+            if c.m_c > 0:  # the catenary point alone, free
                 lams.append(_second_order_eigs(np.array([[c.m_c]]), np.array([[c.c_c]]), np.array([[k]])))
-            elif c.c_c > 0:
-                lams.append(np.array([-k / c.c_c]))
+            elif c.c_c > 0:  # first-order catenary point, free and (penalty) in contact
+                lams.append(np.array([-k / c.c_c, -(k + ct.stiffness) / (c.c_c + ct.damping)]))
         return np.concatenate(lams)
 
 

@@ -144,13 +144,17 @@ def run_case(case: dict, profile: StiffnessProfile, record: bool = False):
     return row, res
 
 
+def profile_of(case: dict, profiles: dict) -> StiffnessProfile:
+    """The case's stiffness profile from the plain arrays shipped to workers."""
+    x, k, period, label = profiles[case["profile_key"]]
+    return StiffnessProfile(np.asarray(x), np.asarray(k), period, label)
+
+
 def run_chunk(cases: list[dict], profiles: dict, record_timeseries: bool = False) -> list:
     """Worker entry point: (row, timeseries-or-None) per case. No module-level state."""
     out = []
     for case in cases:
-        x, k, period, label = profiles[case["profile_key"]]
-        profile = StiffnessProfile(np.asarray(x), np.asarray(k), period, label)
-        row, res = run_case(case, profile, record=record_timeseries)
+        row, res = run_case(case, profile_of(case, profiles), record=record_timeseries)
         out.append((row, res.timeseries() if record_timeseries else None))
     return out
 

@@ -23,7 +23,7 @@ from ..errors import ParameterError
 from . import analysis, build, grid, plots
 from .commands import stiffness_summary
 from .store import atomic_write_text, load, load_timeseries
-from .sweep import run_sweep
+from .sweep import prepare, run_sweep
 
 PAIRS = [("SSWC", 5, 6), ("NSNC", 7, 8), ("NSWC", 9, 10)]
 CONF = Path(__file__).resolve().parents[2] / "conf"
@@ -41,7 +41,7 @@ def catenary_sets(cfg: dict) -> list[tuple[str, dict]]:
 
 
 def _experiment_frames(cfg, label, catenary, recompute):
-    base = dict(cfg, catenary=catenary, models=list(analysis_models()))
+    base = dict(cfg, catenary=catenary, models=list(build.PAPER_MODELS))
     suffix = "" if label == "reconstruction" else f"_{label}"
     exp_sweep, exp_ts = f"{cfg['experiment_name']}_sweep{suffix}", f"{cfg['experiment_name']}_timeseries{suffix}"
     sweep_cfg = dict(base, experiment_name=exp_sweep, store=dict(cfg["store"], timeseries=False))
@@ -52,7 +52,7 @@ def _experiment_frames(cfg, label, catenary, recompute):
     store = cfg["store"]["path"]
     out = []
     for c in (sweep_cfg, ts_cfg):
-        ids = {x["case_id"] for x in _prepared(c)}
+        ids = {x["case_id"] for x in prepare(c)}
         df = load(store, experiment=c["experiment_name"])
         have = set(df["case_id"]) if len(df) else set()
         missing = ids - have
@@ -63,16 +63,6 @@ def _experiment_frames(cfg, label, catenary, recompute):
                                  f"(or the sweep) first")
         out.append(df[df["case_id"].isin(ids)])
     return out[0], out[1], exp_sweep
-
-
-def _prepared(c):
-    from .sweep import prepare
-
-    return prepare(c)
-
-
-def analysis_models():
-    return build.PAPER_MODELS
 
 
 def _stiffness(cfg, catenary):

@@ -129,10 +129,7 @@ class PantographObjective:
         rows = []
         running_worst = -math.inf
         for step, case in enumerate(self.cases_for(params, trial.number if trial else None)):
-            x, k, period, label = self.profiles[case["profile_key"]]
-            from ..dynamics.profile import StiffnessProfile
-
-            row, _ = grid.run_case(case, StiffnessProfile(x, k, period, label))
+            row, _ = grid.run_case(case, grid.profile_of(case, self.profiles))
             if not all(np.isfinite(row[c]) for c in ("f_max_N", "f_min_N", "f_mean_N")):
                 raise FloatingPointError(f"non-finite contact force at {case['speed_kmh']} km/h")
             rows.append(row)
@@ -274,7 +271,8 @@ def _plots(study, out: Path, objective) -> None:
                                                                       target_name=objective.objectives[0])))
         jobs.append(("pareto", lambda: ovm.plot_pareto_front(study, target_names=objective.objectives)))
     if len(done) >= 3:
-        kw = {} if len(objective.objectives) == 1 else {"target": lambda t: t.values[0]}
+        kw = {} if len(objective.objectives) == 1 else {"target": lambda t: t.values[0],
+                                                         "target_name": objective.objectives[0]}
         jobs.append(("importances", lambda: ovm.plot_param_importances(study, **kw)))
     for name, fn in jobs:
         try:
@@ -334,10 +332,7 @@ class CalibrationObjective:
             if trial_number is not None:
                 case["trial"] = trial_number
             case["git_commit"] = ""
-            x, k, period, label = profiles[case["profile_key"]]
-            from ..dynamics.profile import StiffnessProfile
-
-            rows.append(grid.run_case(case, StiffnessProfile(x, k, period, label))[0])
+            rows.append(grid.run_case(case, grid.profile_of(case, profiles))[0])
         if self.store is not None:
             with self.lock:
                 self.store.write_cases(rows)
