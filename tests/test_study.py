@@ -128,3 +128,11 @@ def test_multi_objective_study_draws_a_pareto_front(tmp_path):
     assert (tmp_path / "run" / "pareto.png").stat().st_size > 0
     if summary["best"] is not None:
         assert len(summary["best"]["values"]) == 2
+
+
+def test_journal_file_storage_resumes(tmp_path):
+    url = f"journal://{tmp_path / 'j' / 'study.log'}"
+    st.run_study(_cfg(tmp_path, "optimize.n_trials=2", f"optimize.storage={url}"), tmp_path / "r1")
+    st.run_study(_cfg(tmp_path, "optimize.n_trials=1", f"optimize.storage={url}"), tmp_path / "r2")
+    study = optuna.load_study(study_name="pantograph_nswc", storage=st.open_storage(url))
+    assert len(study.trials) == 3

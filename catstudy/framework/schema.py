@@ -139,7 +139,7 @@ class OptimizeConf:
     target: str = "pantograph"  # pantograph | catenary (calibration)
     n_trials: int = 20
     n_jobs: int = 1  # trials in threads
-    storage: Optional[str] = None  # any Optuna storage URL; default: SQLite optuna.db in store.path
+    storage: Optional[str] = None  # RDB URL or journal:///file.log; default: SQLite optuna.db in store.path
     study_name: str = "pantograph"
     seed: int = 0
     model: str = "NSWC"

@@ -38,6 +38,19 @@ def storage_url(cfg: dict, out: Path) -> str:
     return f"sqlite:///{path.resolve()}"
 
 
+def open_storage(url: str):
+    """An Optuna storage from a URL: any RDB URL (``sqlite:///…``, ``postgresql://…``) or
+    ``journal:///path/to/file.log`` for Optuna's journal file storage."""
+    if url.startswith("journal://"):
+        from optuna.storages import JournalStorage
+        from optuna.storages.journal import JournalFileBackend
+
+        path = Path(url[len("journal://"):])
+        path.parent.mkdir(parents=True, exist_ok=True)
+        return JournalStorage(JournalFileBackend(str(path)))
+    return url
+
+
 def _check_bounds(bounds: dict, allowed) -> None:
     for name, b in bounds.items():
         if name not in allowed:
@@ -177,7 +190,7 @@ def make_study(cfg: dict, out: Path, n_objectives: int, constraints: bool):
 
     pruner = optuna.pruners.MedianPruner(n_startup_trials=5, n_warmup_steps=2) if (
         opt.get("pruning", True) and n_objectives == 1) else optuna.pruners.NopPruner()
-    study = optuna.create_study(study_name=opt["study_name"], storage=storage_url(cfg, out), pruner=pruner,
+    study = optuna.create_study(study_name=opt["study_name"], storage=open_storage(storage_url(cfg, out)), pruner=pruner,
                                 directions=["minimize"] * n_objectives, load_if_exists=True)
     seed = int(opt["seed"]) + len(study.trials)
     cfunc = cons if constraints and not NATIVE_CONSTRAINTS else None
