@@ -2,7 +2,7 @@
 
 Prints parallel efficiency on 2 cores (goal >= 80 %), the store-and-provenance overhead
 per case (goal < 5 % of compute), and the effect of chunking (one case per task against
-the default chunks of ~2e6 steps).
+the default chunks of ~5e5 steps, about 0.1 s of work each).
 
     python benchmarks/grid.py
 """
@@ -34,16 +34,19 @@ def main():
         tmp = Path(tmp)
         t1, df1 = timed_sweep(tmp / "s1", "parallel.n_jobs=1")
         compute = df1["wall_time_s"].sum()
-        t2, df2 = timed_sweep(tmp / "s2", "parallel.n_jobs=2")
+        t2_cold, df2 = timed_sweep(tmp / "s2", "parallel.n_jobs=2")  # includes starting the worker pool
+        t2, _ = timed_sweep(tmp / "s4", "parallel.n_jobs=2")  # loky reuses its workers: warm pool
         t2_single, _ = timed_sweep(tmp / "s3", "parallel.n_jobs=2", "parallel.chunk_steps=1")
         t_resume, _ = timed_sweep(tmp / "s1", "parallel.n_jobs=1")
     n = len(df1)
     same = (df1[["case_id", "f_max_N", "f_p2p_N"]].values == df2[["case_id", "f_max_N", "f_p2p_N"]].values).all()
     print(f"paper sweep: {n} cases, {df1['steps'].sum() / 1e6:.1f} M steps")
     print(f"1 core : {t1:6.2f} s wall; compute (sum of per-case wall) {compute:.2f} s")
-    print(f"2 cores: {t2:6.2f} s wall (default chunks)  -> parallel efficiency {t1 / (2 * t2) * 100:.1f} % (goal >= 80 %)")
-    print(f"2 cores: {t2_single:6.2f} s wall (one case per task) -> efficiency {t1 / (2 * t2_single) * 100:.1f} %; "
-          f"chunking gain {t2_single / t2:.2f}x")
+    print(f"2 cores, new worker pool : {t2_cold:6.2f} s wall (default chunks) -> parallel efficiency "
+          f"{t1 / (2 * t2_cold) * 100:.1f} % (goal >= 80 %)")
+    print(f"2 cores, warm worker pool: {t2:6.2f} s wall (default chunks) -> efficiency {t1 / (2 * t2) * 100:.1f} %")
+    print(f"2 cores, warm worker pool: {t2_single:6.2f} s wall (one case per task) -> efficiency "
+          f"{t1 / (2 * t2_single) * 100:.1f} %; chunking gain {t2_single / t2:.2f}x")
     overhead = t1 - compute - t_prof
     print(f"stiffness profiles (nonsmooth table, computed once): {t_prof:.2f} s")
     print(f"store + provenance + scheduling overhead: {overhead:.2f} s = {overhead / n * 1e3:.1f} ms per case "

@@ -161,10 +161,10 @@ def run_chunk(cases: list[dict], profiles: dict, record_timeseries: bool = False
 
 def chunks(cases: list[dict], target_steps: float, n_jobs: int) -> list[list[dict]]:
     """Split cases into tasks of about ``target_steps`` integration steps (and at least
-    4 tasks per worker when there is enough work), longest first for load balance."""
+    8 tasks per worker when there is enough work), longest first for load balance."""
     costs = np.array([case_steps(c) for c in cases], float)
     total = costs.sum()
-    target = min(target_steps, total / max(4 * n_jobs, 1)) if n_jobs > 1 else target_steps
+    target = min(target_steps, total / max(8 * n_jobs, 1)) if n_jobs > 1 else target_steps
     order = np.argsort(-costs, kind="stable")
     out, cur, acc = [], [], 0.0
     for i in order:

@@ -106,7 +106,7 @@ class ParallelConf:
     n_jobs: int = 1
     backend: str = "loky"  # loky | dask | sequential
     scheduler: Optional[str] = None  # dask scheduler address, e.g. tcp://127.0.0.1:8786
-    chunk_steps: float = 2.0e6  # integration steps per task (keeps joblib overhead < 5 %)
+    chunk_steps: float = 5.0e5  # integration steps per task (~0.1 s: joblib overhead ~1-2 %)
     progress: bool = True
 
 
