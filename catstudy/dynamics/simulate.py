@@ -37,7 +37,8 @@ class System:
                                  "penalty damping needs a catenary mass catenary.dynamics.m_c > 0")
         return self
 
-    def parameter_vector(self) -> np.ndarray:
+    def parameter_tuple(self) -> tuple:
+        """The kernel's parameter tuple (indices in :mod:`catstudy.dynamics.kernel`)."""
         p, c = self.pantograph, self.catenary
         P = np.zeros(K.N_PARAMS)
         P[[K.MC, K.CC, K.FC]] = c.m_c, c.c_c, c.F_c
@@ -45,11 +46,7 @@ class System:
         P[[K.M2, K.C2, K.K2, K.F2]] = p.m2, p.c2, p.k2, p.F2
         P[[K.KP, K.CP]] = self.contact.stiffness, self.contact.damping
         P[[K.FA, K.FF]] = p.F2_amplitude, p.F2_frequency
-        return P
-
-    def parameter_tuple(self) -> tuple:
-        """The kernel's parameter tuple (see :mod:`catstudy.dynamics.kernel`)."""
-        return tuple(float(v) for v in self.parameter_vector())
+        return tuple(float(v) for v in P)
 
     def eigenvalues(self) -> np.ndarray:
         """Eigenvalues [1/s] of every linear regime the integrator meets (in contact and

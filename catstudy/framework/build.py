@@ -123,7 +123,7 @@ def settings(case: dict, record: bool = False) -> SimulationSettings:
 
 def validate_case(case: dict) -> None:
     """Every value check that needs no computation (raises ParameterError)."""
-    if case["stiffness"]["name"] == "nonsmooth" or needs_catenary(case["stiffness"]):
+    if needs_catenary(case["stiffness"]):
         catenary_params(case)
     else:
         s = float(case["catenary"]["span"])

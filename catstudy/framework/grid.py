@@ -14,7 +14,7 @@ import numpy as np
 
 from .. import __version__
 from ..dynamics.profile import StiffnessProfile
-from ..dynamics.simulate import STAT_COLUMNS, simulate, step_counts
+from ..dynamics.simulate import simulate, step_counts
 from ..errors import ParameterError
 from . import build
 
@@ -248,5 +248,3 @@ def limit_blas_threads() -> None:
     for var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS", "NUMBA_NUM_THREADS"):
         os.environ.setdefault(var, "1")
 
-
-__all__ = ["expand", "execute", "chunks", "run_case", "case_id", "STAT_COLUMNS"]

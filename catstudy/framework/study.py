@@ -330,7 +330,7 @@ class CalibrationObjective:
         self.lock = threading.Lock()
         prepare(dict(cfg, models=list(build.PAPER_MODELS)))  # validate before any work
 
-    def evaluate(self, params: dict, trial_number: int | None = None):
+    def evaluate(self, params: dict, trial_number: int | None = None, store: bool = True):
         from ..catenary.smooth import SmoothStiffness
         from .commands import stiffness_summary
 
@@ -346,7 +346,7 @@ class CalibrationObjective:
                 case["trial"] = trial_number
             case["git_commit"] = ""
             rows.append(grid.run_case(case, grid.profile_of(case, profiles))[0])
-        if self.store is not None:
+        if store and self.store is not None:
             with self.lock:
                 self.store.write_cases(rows)
         df = pd.DataFrame(rows)
@@ -381,8 +381,8 @@ def run_calibration(cfg: dict, out: Path):
     best = min(done, key=lambda t: t.value)
     fixed = {k: float(b["low"]) for k, b in opt["bounds"].items() if b["low"] == b["high"]}
     params = {**fixed, **best.params}
-    loss, claims, cat = objective.evaluate(params)
-    base_loss, base_claims, _ = objective.evaluate({})
+    loss, claims, cat = objective.evaluate(params, store=False)
+    base_loss, base_claims, _ = objective.evaluate({}, store=False)
     out.mkdir(parents=True, exist_ok=True)
     cat["name"] = "manabe_calibrated"
     prov = dict(cat.get("provenance") or {})

@@ -46,11 +46,9 @@ def profiles_for(cases: list[dict]) -> tuple[dict, dict]:
     return profiles, tables
 
 
-def run_sweep(cfg: dict, out_dir: Path | None = None, extra: dict | None = None) -> pd.DataFrame:
+def run_sweep(cfg: dict, out_dir: Path | None = None) -> pd.DataFrame:
     """Run (or resume) a sweep; returns one row per case of this sweep."""
     cases = prepare(cfg)
-    for c in cases:
-        c.update(extra or {})
     store_cfg = cfg.get("store", {})
     want_ts = bool(store_cfg.get("timeseries", False))
     store = Store(store_cfg.get("path", "results")) if store_cfg.get("write", True) else None
