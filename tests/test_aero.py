@@ -42,3 +42,13 @@ def test_mean_force_of_the_fe_model_rises_by_the_uplift(tmp_path):
     aero = run_sweep(compose(base + AERO))
     gain = float(aero["f_mean_N"].iloc[0] - plain["f_mean_N"].iloc[0])
     assert gain == pytest.approx(_expected(200.0), rel=0.005)
+
+
+@pytest.mark.parametrize("pantograph", ["manabe_2dof", "benchmark_3mass"])
+def test_fe_uplift_that_turns_negative_names_the_aero_key(tmp_path, pantograph):
+    """A downforce larger than the static uplift is refused before work, under its own key."""
+    cfg = compose(["model=FE", "catenary=benchmark_2015", f"pantograph={pantograph}", "speeds_kmh=[300]",
+                   "pantograph.aero_head_c_N=-500", f"store.path={tmp_path}"])
+    with pytest.raises(ParameterError, match=r"pantograph\.aero_head_c_N=-500"):
+        run_sweep(cfg)
+    assert not list(tmp_path.rglob("*.parquet"))

@@ -45,10 +45,17 @@ def _chain(p: dict, speed_kmh: float):
     d = {k: v for k, v in p.items() if k != "provenance" and v is not None and k not in aero_keys()}
     aero = aero_from_dict(p)
     extra = aero["head"].force(speed_kmh) + aero["frame"].force(speed_kmh)
-    if "masses" in d:
-        d["F0"] = float(d["F0"]) + extra
-    else:
-        d["F2"] = float(d["F2"]) + extra
+    key = "F0" if "masses" in d else "F2"
+    static = float(d.get(key, 0.0))
+    given = [k for k in aero_keys() if p.get(k)]
+    if given and key in d and not static + extra > 0:
+        power = {"a_N_per_kmh2": 2, "b_N_per_kmh": 1, "c_N": 0}
+        worst = min(given, key=lambda k: float(p[k]) * speed_kmh ** power[k.split("_", 2)[2]])
+        raise ParameterError(f"pantograph.{worst}", p[worst],
+                             f"the uplift at {speed_kmh:g} km/h, {static:g} N static + {extra:.4g} N aerodynamic, "
+                             "must stay positive")
+    if key in d:
+        d[key] = static + extra
     return chain_pantograph_from_dict(d)
 
 

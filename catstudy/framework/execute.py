@@ -217,7 +217,7 @@ def execute(chunked: list[list[dict]], profiles: dict, parallel: dict, on_result
                     delayed(run_chunk)(ch, profiles, record_timeseries, True) for ch in chunked)
                 for res in gen:
                     on_result(res)
-                    bar.update(len(res))
+                    bar.update(sum(1 for row, _ in res if row.get("pantograph_index", 0) == 0))  # cases, not rows
         except BaseException:
             if backend == "loky":
                 _stop_loky_workers()

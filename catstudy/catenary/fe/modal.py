@@ -2,9 +2,11 @@
 static correction of the truncated modes, computed once per catenary and cached.
 
 Eigenpairs K phi = lambda M phi below the cut-off by spectrum slicing: shift-invert
-Lanczos (ARPACK) around the centre of each frequency slice, keeping the eigenvalues that
-fall in the slice; a slice is complete when the nearest eigenvalues returned reach past
-both of its ends (else it is recomputed with more vectors).
+Lanczos (ARPACK) around the centre sigma of each slice [la, lb] (in lambda), keeping the
+eigenvalues that fall in the slice. The k returned are the k nearest sigma, so the slice is
+complete when the farthest of them lies at least (lb - la) / 2 from sigma (else it is
+recomputed with more vectors); a slice without eigenvalues on one side (below the
+fundamental) is complete too.
 
 Residual flexibility R = K^-1 - Phi Lambda^-1 Phi^T (mass-normalised Phi) restricted to
 what the integrator needs: the 4 x 4 blocks of every contact-wire element, the dropper
@@ -19,6 +21,8 @@ from __future__ import annotations
 
 import hashlib
 import os
+import warnings
+import zipfile
 from dataclasses import dataclass, fields
 from pathlib import Path
 
@@ -75,7 +79,7 @@ def eigenpairs(fecat: FECatenary, cutoff_hz: float, modes_per_slice: int = 20):
         while True:
             k = min(k, K.shape[0] - 2)
             w, v = spla.eigsh(K, k=k, M=M, sigma=sigma, which="LM")
-            complete = (w.min() <= la or fa == 0.0) and w.max() >= lb
+            complete = np.max(np.abs(w - sigma)) >= 0.5 * (lb - la)
             if complete or k >= K.shape[0] - 2:
                 break
             k = int(1.6 * k)
@@ -118,6 +122,17 @@ def _rows(A, idx):
     return np.where(idx[:, None] >= 0, A[np.maximum(idx, 0)], 0.0)
 
 
+def _read(path: Path) -> ModalBasis | None:
+    """The basis stored at ``path``, or None (with a warning) when the file does not read back."""
+    try:
+        with np.load(path) as z:
+            return ModalBasis(float(z["cutoff_hz"]), *(np.array(z[f]) for f in _FIELDS[1:]))
+    except (OSError, ValueError, KeyError, EOFError, zipfile.BadZipFile) as e:
+        warnings.warn(f"modal basis cache {path} does not read back ({type(e).__name__}: {e}); computing it again",
+                      stacklevel=3)
+        return None
+
+
 def modal_basis(fecat: FECatenary, cutoff_hz: float = 120.0, cache_dir: str | None = None) -> ModalBasis:
     """The cached :class:`ModalBasis` of ``fecat``: per process, keyed by the catenary
     parameters, the element length and the cut-off; also on disk (``.npz``) in
@@ -130,9 +145,8 @@ def modal_basis(fecat: FECatenary, cutoff_hz: float = 120.0, cache_dir: str | No
     if cache_dir:
         digest = hashlib.sha1(repr((_FORMAT, key)).encode()).hexdigest()[:20]
         path = Path(cache_dir) / f"fe_modal_{digest}.npz"
-        if path.exists():
-            with np.load(path) as z:
-                basis = ModalBasis(float(z["cutoff_hz"]), *(z[f] for f in _FIELDS[1:]))
+        basis = _read(path) if path.exists() else None
+        if basis is not None:
             _CACHE[key] = basis
             return basis
     lam, phi = eigenpairs(fecat, cutoff_hz)

@@ -9,6 +9,8 @@ import numpy as np
 from scipy.linalg import cho_solve_banded, cholesky_banded
 
 from .contact import solve_contact
+from .droppers import without_droppers
+from .initial import contact_loads, static_start
 
 
 class BandedNewmark:
@@ -42,15 +44,7 @@ class BandedNewmark:
         key = slack.tobytes()
         fac = self.factors.get(key)
         if fac is None:
-            ab = self.base.copy()
-            u = ab.shape[0] - 1
-            for s in np.flatnonzero(slack):
-                a, b = self.dropper_dofs[s]
-                k = self.dropper_stiffness[s]
-                ab[u, a] -= k
-                ab[u, b] -= k
-                ab[u + a - b, b] += k
-            fac = cholesky_banded(ab, lower=False)
+            fac = cholesky_banded(without_droppers(self.base, slack, self.dropper_dofs, self.dropper_stiffness), lower=False)
             if len(self.factors) > 256:
                 self.factors.clear()
             self.factors[key] = fac
@@ -71,20 +65,20 @@ def run_direct(fecat, setup, settings, out):
     contact), ``out`` the recorder."""
     nm = BandedNewmark.of(fecat, settings.dt)
     n = fecat.n_dofs
-    u, v, a = np.zeros(n), np.zeros(n), setup.initial_acceleration(fecat)
-    q, qd, qa = setup.q0()
-    slack = np.zeros(fecat.dropper_tension.size, bool)
+    start = static_start(fecat, setup)
+    u, v, a = start.u.copy(), np.zeros(n), np.zeros(n)
+    q, qd, qa = start.q.copy(), np.zeros_like(start.q), np.zeros_like(start.q)
+    slack = start.slack.copy()
+    out.prev_slack = slack.copy()
     active = np.ones(setup.P, bool)
     dd = fecat.dropper_dofs
     T0, kd = fecat.dropper_tension, fecat.dropper_stiffness
-    f = setup.f0.copy()
+    f = start.f.copy()
     out.record(0, u, f, q, active, slack, setup)
     for step in range(1, setup.n_steps + 1):
         t = step * settings.dt
         xp = setup.positions(t)
-        idx, N = fecat.contact_shape(xp)
-        N = np.where(idx >= 0, N, 0.0)
-        idx = np.maximum(idx, 0)
+        B, idx, N = contact_loads(fecat, xp)
         r = nm.history(u, v, a)
         qfree, hp = setup.pantograph_free(q, qd, qa)
         ws = fecat.static_height(xp)
@@ -95,9 +89,6 @@ def run_direct(fecat, setup, settings, out):
             np.add.at(rs, dd[slack, 0], T0[slack])
             np.add.at(rs, dd[slack, 1], -T0[slack])
             ufree = cho_solve_banded((fac, False), rs)
-            B = np.zeros((n, setup.P))
-            for j in range(setup.P):
-                np.add.at(B[:, j], idx[j], N[j])
             Gc = cho_solve_banded((fac, False), B)
             G = np.einsum("jm,jmk->jk", N, Gc[idx])
             A = G + np.diag(hp)

@@ -13,8 +13,10 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
+from ...catenary.fe.beam import shape_functions
 from ...catenary.fe.model import CONTACT, dof
 from ...catenary.fe.modal import modal_basis
+from .initial import static_start
 
 
 @njit(cache=True)
@@ -57,6 +59,7 @@ def _solve_small(A, b):
 @njit(cache=True)
 def _kernel(lam, cdamp, phi_cw, phi_d, phi_d32, R_blocks, ZRt, H_dd, phi_mon, R_mon_cw, R_mon_d, us_cw, x_nodes,
             T0, kd, tension_only, window_d, pos, V, dt, n_steps, F0, z0, compliance, Mp, Cp, Binv, every,
+            eta_init, q_init, slack_init, f_init, w_init,
             f_out, q1_out, qlow_out, last, w_out, uplift_out, events_out, nslack_out, eta_hist):
     m = lam.size
     P = pos.size
@@ -64,32 +67,28 @@ def _kernel(lam, cdamp, phi_cw, phi_d, phi_d32, R_blocks, ZRt, H_dd, phi_mon, R_
     nq = Mp.shape[1]
     a0, a1, a2 = 4.0 / dt**2, 2.0 / dt, 4.0 / dt
     dvec = lam + a0 + a1 * cdamp
-    eta, etad, etadd, eta0 = np.zeros(m), np.zeros(m), np.zeros(m), np.zeros(m)
-    q, qd, qdd = np.zeros((P, nq)), np.zeros((P, nq)), np.zeros((P, nq))
+    eta, etad, etadd, eta0 = eta_init.copy(), np.zeros(m), np.zeros(m), np.zeros(m)  # static start
+    q, qd, qdd = q_init.copy(), np.zeros((P, nq)), np.zeros((P, nq))
     n_nodes = x_nodes.size
     el = np.zeros(P, np.int64)
     Ns = np.zeros((P, 4))
     b = np.zeros((P, m))
     bd = np.zeros((P, m))
-    # initial state: the heads press with F0 (modal acceleration Phi^T F)
     for j in range(P):
-        e = min(max(np.searchsorted(x_nodes, pos[j], side="right") - 1, 0), n_nodes - 2)
-        el[j] = e
-        l = x_nodes[e + 1] - x_nodes[e]
-        N = _hermite((pos[j] - x_nodes[e]) / l, l)
-        for i in range(4):
-            etadd += N[i] * F0[j] * phi_cw[2 * e + i]
+        el[j] = min(max(np.searchsorted(x_nodes, pos[j], side="right") - 1, 0), n_nodes - 2)
     active = np.ones(P, np.bool_)
-    slack = np.zeros(nd, np.bool_)
+    slack = slack_init.copy()
     prev_slack = slack.copy()
     slack_prev_iter = slack.copy()
     phi_sol = np.zeros(P)
     S = np.zeros(0, np.int64)
     ns = 0
-    f = F0.copy()
+    f = f_init.copy()
     for j in range(P):
-        f_out[0, j] = F0[j]
-        w_out[0, j] = z0[j] - compliance * F0[j]
+        f_out[0, j] = f_init[j]
+        w_out[0, j] = w_init[j]
+        q1_out[0, j] = q[j, 0]
+        qlow_out[0, j] = q[j, last[j]]
     if eta_hist.shape[0] > 0:
         eta_hist[0] = eta
     Gcc = np.zeros((P, P))
@@ -258,6 +257,20 @@ def _dt_matrices(fecat, basis, dvec):
     return hit
 
 
+def _static_modal_coordinates(fecat, basis, positions, start):
+    """Modal coordinates of the static start, Lambda^-1 Phi^T F with F the contact forces
+    at the heads and the forces of the slack droppers. With the residual flexibility that
+    the integrator adds this is the FE static state, except for the residual coupling of
+    heads in different elements, which the integrator leaves out (about 3e-9 m/N for heads
+    50 m apart)."""
+    e, xi = fecat.element_at(positions)
+    N = shape_functions(xi, fecat.x[e + 1] - fecat.x[e])
+    rows = 2 * e[:, None] + np.arange(4)
+    modal_force = np.einsum("j,ji,jim->m", start.f, N, basis.phi_cw[rows])
+    modal_force += basis.phi_d.T @ start.dropper_force(fecat)
+    return modal_force / basis.lam
+
+
 def run_modal(fecat, setup, settings, out):
     """Integrate in the modal basis (cut-off ``settings.modal_cutoff_hz``); fills ``out``."""
     basis = modal_basis(fecat, settings.modal_cutoff_hz)
@@ -275,13 +288,16 @@ def run_modal(fecat, setup, settings, out):
     R_mon_d = basis.R_mon_d[k] if k >= 0 else np.zeros(basis.phi_d.shape[0])
     nodes = np.arange(fecat.x.size)
     us_cw = fecat.u_static[np.stack([dof(nodes, CONTACT), dof(nodes, CONTACT, True)], -1).ravel()]
-    n = setup.n_steps + 1
+    start = static_start(fecat, setup)
+    eta_init = _static_modal_coordinates(fecat, basis, setup.pos, start)
     eta_hist = np.zeros((out.space_time.shape[0], basis.n_modes))
     _kernel(basis.lam, cdamp, basis.phi_cw, basis.phi_d, basis.phi_d.astype(np.float32), basis.R_blocks, ZRt, H_dd, phi_mon, R_mon_cw, R_mon_d,
             us_cw, fecat.x, fecat.dropper_tension, fecat.dropper_stiffness, bool(setup.tension_only),
             out.window_droppers, setup.pos, setup.V, dt, setup.n_steps, setup.F0, setup.z0, setup.compliance,
-            setup.Mp, setup.Cp, setup.Binv, out.every, out.f, out.q1, out.qlow, setup.last, out.w, out.uplift, out.slack_events,
-            out.n_slack, eta_hist)
+            setup.Mp, setup.Cp, setup.Binv, out.every, eta_init, start.q, start.slack, start.f, setup.ws0 + start.w,
+            out.f, out.q1, out.qlow, setup.last, out.w, out.uplift, out.slack_events, out.n_slack, eta_hist)
+    out.uplift[0] = start.u[out.monitor] if out.monitor >= 0 else 0.0
+    out.n_slack[0] = np.count_nonzero(start.slack)
     out.contact[:] = out.f > 0
     phi_st = basis.phi_cw[2 * out.st_nodes]
     out.space_time[:] = eta_hist @ phi_st.T

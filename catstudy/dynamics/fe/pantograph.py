@@ -2,9 +2,10 @@
 
 Mass i is joined to mass i+1 by spring k_i and damper c_i; the last spring/damper joins
 the lowest mass to the car body. The static uplift F0 acts on the lowest mass. Reference
-state: the pantograph in static contact at the start of the section (force F0 through
-the chain, the car-body spring unloaded); the coordinates q are displacements from it,
-so that M q'' + C q' + K q = e_head (F0 - f_contact).
+state (q = 0): the head at the height of the undeflected wire, pressing with F0 (force F0
+through the chain, the car-body spring unloaded); the coordinates q are displacements from
+it, so that M q'' + C q' + K q = e_head (F0 - f_contact). A run starts from the static
+contact on the deflected wire (:func:`catstudy.dynamics.fe.initial.static_start`).
 """
 from __future__ import annotations
 
@@ -43,6 +44,23 @@ class ChainPantograph:
     def matrices(self):
         """(M, C, K) of the chain, dense n x n (n = number of masses, a few)."""
         return np.diag(np.asarray(self.masses, float)), _chain(self.dampings), _chain(self.stiffnesses)
+
+    def static_response(self):
+        """The chain's static behaviour seen from the head, from K q = e_head (F0 - f):
+        ``(h, shape)``. When a rigid-body motion of the chain moves the head (no car-body
+        spring), h = inf: the static contact force is F0 whatever the head height, and
+        ``shape`` is q per unit head displacement [-]. Otherwise h is the head's static
+        compliance [m/N] and ``shape`` is q per unit (F0 - f) [m/N]."""
+        K = self.matrices()[2]
+        lam, V = np.linalg.eigh(K)
+        null = V[:, lam <= 1e-12 * max(float(lam.max()), 1e-300)]
+        head = np.zeros(self.n)
+        head[0] = 1.0
+        along = null @ (null.T @ head)
+        if along[0] > 1e-9:
+            return np.inf, along / along[0]
+        shape = np.linalg.lstsq(K, head, rcond=None)[0]
+        return float(shape[0]), shape
 
 
 def _chain(k):

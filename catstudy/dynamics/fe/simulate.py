@@ -6,7 +6,6 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.linalg import cho_solve_banded, cholesky_banded
 
 from ...catenary.fe.model import CONTACT, FECatenary, dof
 from ...errors import ParameterError
@@ -21,6 +20,9 @@ class Setup:
 
     def __init__(self, fecat: FECatenary, pantographs, contact, settings: FESettings):
         self.P = len(settings.pantograph_positions_m)
+        if len(pantographs) != self.P:
+            raise ParameterError("pantographs", len(pantographs),
+                                 f"needs one chain per start position of simulation.pantograph_positions_m ({self.P})")
         self.pos = np.asarray(settings.pantograph_positions_m, float)
         self.V, dt = settings.speed, settings.dt
         L = fecat.params.length
@@ -44,15 +46,22 @@ class Setup:
         self.hvec = self.Binv[:, :, 0].copy()  # chain displacement per unit (downward) contact force
         self.ws0 = fecat.static_height(self.pos)
         self.z0 = self.ws0 + self.F0 * self.compliance  # head height of the reference state [m]
-        self.f0 = self.F0.copy()
+        self.static = [p.static_response() for p in pantographs]
+        #: static contact force per unit contact-wire uplift at the head, 1 / (1/k_c + h) [N/m]
+        self.static_gain = np.array([0.0 if np.isinf(h) else 1.0 / (self.compliance + h) for h, _ in self.static])
         self.dt = dt
 
     def positions(self, t):
         return self.pos + self.V * t
 
-    def q0(self):
-        z = np.zeros((self.P, self.nq))
-        return z, z.copy(), z.copy()
+    def static_chain(self, f, w):
+        """Chain displacements (P, nq) [m] in static contact with forces ``f`` [N] and
+        contact-wire displacements ``w`` [m] at the heads."""
+        q = np.zeros((self.P, self.nq))
+        for j, (h, shape) in enumerate(self.static):
+            head = w[j] + self.compliance * (f[j] - self.F0[j])
+            q[j, : shape.size] = shape * head if np.isinf(h) else shape * (self.F0[j] - f[j])
+        return q
 
     def pantograph_free(self, q, qd, qa):
         """Head displacement without contact force, and its compliance h [m/N]."""
@@ -67,17 +76,6 @@ class Setup:
         qn = self.qfree_full - self.hvec * f[:, None]
         an = 4 / dt**2 * (qn - q) - 4 / dt * qd - qa
         return qn, qd + 0.5 * dt * (qa + an), an
-
-    def initial_acceleration(self, fecat):
-        """Catenary acceleration at t = 0 under the heads' static forces [m/s^2]."""
-        idx, N = fecat.contact_shape(self.pos)
-        F = np.zeros(fecat.n_dofs)
-        for j in range(self.P):
-            ok = idx[j] >= 0
-            np.add.at(F, idx[j][ok], N[j][ok] * self.f0[j])
-        if not np.any(F):
-            return F
-        return cho_solve_banded((cholesky_banded(fecat.banded(fecat.M)), False), F)
 
 
 class Recorder:
