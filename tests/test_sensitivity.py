@@ -232,7 +232,7 @@ def test_fe_study_definition_prepares_without_running():
     """The FE preset's problem: list elements of the 3-mass pantograph, FE statistics only."""
     over = ["model=FE", "catenary=benchmark_2015", "pantograph=benchmark_3mass", "speeds_kmh=[300]"]
     problem, X, scfg, table = sa.prepare_study(compose([*over, _select("pantograph_fe")]))
-    assert X.shape == (16 * 9, 7) and len(table) == 16 * 9 and set(table["model"]) == {"FEPC"}
+    assert X.shape == (64 * 9, 7) and len(table) == 64 * 9 and set(table["model"]) == {"FEPC"}
     assert scfg["grid"]["pantograph.masses"][0][1] == X[0, 1]
     with pytest.raises(ParameterError, match="FE"):  # a 1-dof statistic the FE model does not give
         sa.problem_of(compose([*over, _select("pantograph_fe"), "sensitivity.outputs=[f_stat_min_N]"]))

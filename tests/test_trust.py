@@ -222,23 +222,26 @@ def _children(pid):
 @pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM])
 def test_interrupt_saves_what_is_done_and_leaves_no_worker(tmp_path, sig):
     store = tmp_path / "st"
-    args = ["sweep", "model=NSWC", f"speeds_kmh=[{','.join(str(v) for v in range(60, 300, 5))}]",
-            "simulation.spans=100", "simulation.transient_spans=50", "solver.dt=2e-5",  # ~20 s of work
+    args = ["sweep", "model=NSWC", f"speeds_kmh=[{','.join(str(v) for v in range(60, 300, 2))}]",
+            "simulation.spans=100", "simulation.transient_spans=50", "solver.dt=2e-5",  # ~50 s of work, cut after ~5 s
             "parallel.chunk_steps=1", "parallel.n_jobs=2",
             "parallel.progress=false", "store.flush_seconds=3", f"store.path={store}",
             f"hydra.run.dir={tmp_path / 'r'}"]
     p = subprocess.Popen([sys.executable, "-m", "catstudy.cli", *args], cwd=tmp_path, stdout=subprocess.PIPE,
                          stderr=subprocess.PIPE, text=True)
-    deadline = time.time() + 120
+    t0 = time.time()
+    deadline = t0 + 120
     workers = []
-    while time.time() < deadline and not (workers and _parts(store)):  # workers up, first rows flushed
+    while time.time() < deadline and p.poll() is None and not (workers and _parts(store)):  # workers up, rows flushed
         workers = workers or _children(p.pid)
         time.sleep(0.1)
+    waited = time.time() - t0
     time.sleep(1.0)  # more cases finish; they wait for the next flush, which only the interrupt makes
     p.send_signal(sig)
     _, err = p.communicate(timeout=60)
     lines = [ln for ln in err.strip().splitlines() if ln.strip()]
-    assert p.returncode == 130 and lines[-1].startswith("interrupted:") and "Traceback" not in err, err
+    assert p.returncode == 130 and lines[-1].startswith("interrupted:") and "Traceback" not in err, \
+        f"exit {p.returncode} after {waited:.1f} s of waiting, workers {workers}, parts {len(_parts(store))}:\n{err}"
     saved = int(lines[-1].split()[1])
     assert saved == len(load(store)) and saved > 0
     deadline = time.time() + 10

@@ -2,11 +2,11 @@
 # the FE model: masses, the two upper stiffnesses, the lower damper and the static uplift
 # within +-30 %. List elements are addressed by index (pantograph.masses.0 = the head).
 # The upper dampings are 0 in the benchmark and cannot be scaled by a relative range.
-# One FE case at 300 km/h took minutes of wall time here (shared 2-core machine): size n
-# after timing a case. First order and total only: N (D + 2) = 9 N runs (144 at N = 16);
+# First order and total only: N (D + 2) = 9 N runs (576 at N = 64: 376 s on 2 cores with
+# the modal basis cached; N = 16 was too small to rank the parameters);
 # a cheaper screening: sensitivity.method=morris sensitivity.n=10 (80 runs).
 method: sobol
-n: 16
+n: 64
 seed: 0
 calc_second_order: false
 num_resamples: 500
