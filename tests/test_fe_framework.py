@@ -99,3 +99,12 @@ def test_two_pantographs_give_one_row_each(tmp_path):
 
     ts = load_timeseries(tmp_path, df["case_id"].iloc[0])  # one series per case, both pantographs in it
     assert len(ts) > 1000 and {"f_N_0", "f_N_1", "x_m_1"} <= set(ts.columns)
+
+
+@pytest.mark.parametrize("over,key", [("simulation.pantograph_positions_m=[200,0]", "simulation.pantograph_positions_m"),
+                                      ("+pantographs=[{},{}]", "pantographs")])
+def test_several_pantographs_on_a_1dof_model_are_refused(tmp_path, over, key):
+    """The 1-dof stiffness models have no waves: their pantographs would not interact."""
+    with pytest.raises(ParameterError, match=f"{key}=.*several pantographs need model=FE"):
+        run_sweep(compose(["model=NSWC", over, "speeds_kmh=[200]", f"store.path={tmp_path}"]))
+    assert not list(tmp_path.rglob("*.parquet"))

@@ -107,9 +107,9 @@ def build_spacing_report(cfg: dict, run_dir: Path) -> Path:
     out = Path(cfg["report"]["out_dir"])
     fine = fine_scan_spacings(cfg)
     fine_cfg = _fine_scan_cfg(cfg, *fine) if fine else None
-    f1 = None
-    if fine_cfg is not None:
-        f1 = lowest_frequency_hz(prepare(fine_cfg)[0])  # and every case checked before any work
+    prepare(cfg)  # every case of both grids is checked before any work
+    fine_cases = prepare(fine_cfg) if fine_cfg is not None else []
+    f1 = lowest_frequency_hz(fine_cases[0]) if fine_cases else None
     _say(f"running what the store lacks (store: {cfg['store']['path']})")
     df = run_sweep(cfg, run_dir)
     tab = spacing_table(df)

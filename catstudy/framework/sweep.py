@@ -9,6 +9,7 @@ from pathlib import Path
 
 import pandas as pd
 
+from ..errors import ParameterError
 from . import build, grid, solvers
 from .execute import SweepInterrupted, chunks, execute
 from .provenance import code_provenance
@@ -32,8 +33,21 @@ def prepare(cfg: dict) -> list[dict]:
 def identify(case: dict) -> None:
     """Validate one case (ParameterError before any work) and give it its id and profile key."""
     solvers.validate_case(case)
+    if not build.is_fe(case):
+        _one_pantograph(case)
     case["case_id"] = grid.case_id(case)
     case["profile_key"] = None if build.is_fe(case) else build.profile_key(case)
+
+
+def _one_pantograph(case: dict) -> None:
+    """A 1-dof stiffness model has no waves: several pantographs on it would not interact,
+    so a case that asks for them is refused rather than run as one."""
+    positions = (case.get("simulation") or {}).get("pantograph_positions_m") or [0.0]
+    for key, n in (("simulation.pantograph_positions_m", len(positions)), ("pantographs", len(case.get("pantographs") or []))):
+        if n > 1:
+            value = list(positions) if key.startswith("simulation") else n
+            raise ParameterError(key, value, f"several pantographs need model=FE: the 1-dof model {case['model']} has no "
+                                             "waves, so its pantographs would not interact (run each one alone)")
 
 
 def profiles_for(cases: list[dict]) -> tuple[dict, dict]:
