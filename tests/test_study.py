@@ -206,7 +206,8 @@ def test_best_design_yaml_composes_and_reproduces_objective(tmp_path):
     path = tmp_path / "run" / "conf" / "pantograph" / "pantograph_nswc_best.yaml"
     doc = yaml.safe_load(path.read_text())
     assert doc["name"] == "pantograph_nswc_best"
-    assert not any(NUMBER.search(v) for v in doc["provenance"].values())  # provenance carries no results
+    # provenance carries no results (the paths it names are left out: pytest numbers its temp dirs)
+    assert not any(NUMBER.search(v.replace(str(tmp_path), "<tmp>")) for v in doc["provenance"].values())
     cfg2 = _compose_first(_searchpath_with(tmp_path / "run" / "conf"),
                           TINY + ["pantograph=pantograph_nswc_best", f"store.path={tmp_path / 'store2'}"])
     assert cfg2["pantograph"]["name"] == "pantograph_nswc_best"
@@ -317,7 +318,7 @@ def test_calibration_fits_a_subset_and_reports_the_held_out_claims(tmp_path):
     base = cfg["catenary"]["provenance"]  # claim keys hold speeds (270_450); base notes cite sections (2.2)
     notes = {k: v for k, v in prov.items() if not k.endswith("_claims") and base.get(k) != v}
     assert "calibration" in notes and "droppers" in notes
-    assert not any(NUMBER.search(v) for v in notes.values()), notes  # no numeric result in the provenance
+    assert not any(NUMBER.search(v.replace(str(tmp_path), "<tmp>")) for v in notes.values()), notes  # no numeric result
     assert yaml.safe_load((tmp_path / "run" / "manabe_calibrated.yaml").read_text())["droppers"] == doc["droppers"]
     from catstudy.catenary.parameters import catenary_from_dict
 
