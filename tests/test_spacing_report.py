@@ -48,7 +48,7 @@ def test_page_names_the_passing_spacings_and_the_single_pantograph():
 
 def test_fine_scan_spacings_and_bad_values_name_the_key():
     from catstudy.errors import ParameterError
-    from catstudy.framework.spacing import _changes_line, _ranges, fine_scan_spacings
+    from catstudy.framework.spacing import _changes_line, _ranges, _runs, fine_scan_spacings
 
     cfg = {"report": {"spacing": {"fine_scan": {"speed_kmh": 300, "from_m": 195, "to_m": 200, "step_m": 1}}}}
     v, s = fine_scan_spacings(cfg)
@@ -63,14 +63,16 @@ def test_fine_scan_spacings_and_bad_values_name_the_key():
         fine_scan_spacings(cfg)
     line = _changes_line(np.array([1.0, 2.0, 3.0, 4.0, 5.0]), np.array([True, False, False, True, True]))
     assert line == "the verdict changes 2 times (at 2, 4 m)."
-    assert _ranges(np.array([50.0, 55.0, 60.0, 75.0, 90.0, 95.0]), 5.0) == "50–60, 75, 90–95 m"
+    scan = np.arange(50.0, 100.0, 5.0)
+    passing = np.isin(scan, [50.0, 55.0, 60.0, 75.0, 90.0, 95.0])
+    assert _ranges(_runs(scan, passing)) == "50–60, 75, 90–95 m"
 
 
 def test_period_of_the_passing_ranges_against_v_over_f1():
-    from catstudy.framework.spacing import _period_line
+    from catstudy.framework.spacing import _period_line, _runs
 
     s = np.arange(0.0, 100.0, 5.0)
     ok = (s % 40.0 < 8.0)  # passing ranges 0-5, 40-45, 80-85: centres 40 m apart
-    line = _period_line(s, ok, 5.0, 144.0, 1.0)
+    line = _period_line(_runs(s, ok), 144.0, 1.0)
     assert "centred 40.0 m apart" in line and "V / f1 = 40.0 m" in line
-    assert _period_line(s, s < 10, 5.0, 144.0, 1.0) == ""  # one range: no period
+    assert _period_line(_runs(s, s < 10), 144.0, 1.0) == ""  # one range: no period

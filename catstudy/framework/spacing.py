@@ -161,10 +161,15 @@ def lowest_frequency_hz(case: dict) -> float:
     return float(np.sqrt(lam.min()) / (2 * np.pi))
 
 
-def _period_line(s: np.ndarray, ok: np.ndarray, step: float, speed_kmh: float, f1: float | None) -> str:
-    """Mean distance between the centres of the passing ranges, against V / f1."""
+def _runs(s: np.ndarray, ok: np.ndarray) -> list[tuple[float, float]]:
+    """(first, last) spacing of every run of consecutive passing spacings of the scan ``s``."""
     edges = np.flatnonzero(np.diff(np.r_[False, ok, False].astype(int)))
-    centres = 0.5 * (s[edges[0::2]] + s[edges[1::2] - 1])
+    return [(float(s[a]), float(s[b - 1])) for a, b in zip(edges[0::2], edges[1::2])]
+
+
+def _period_line(runs: list[tuple[float, float]], speed_kmh: float, f1: float | None) -> str:
+    """Mean distance between the centres of the passing ranges, against V / f1."""
+    centres = np.array([0.5 * (a + b) for a, b in runs])
     if centres.size < 2 or f1 is None:
         return ""
     return (f" The passing ranges are centred {np.mean(np.diff(centres)):.1f} m apart on average; for comparison, "
@@ -180,23 +185,19 @@ def _fine_lines(fine: pd.DataFrame, limit: float, span_m: float, f1: float | Non
     ok = r <= limit
     step = float(np.median(np.diff(s))) if s.size > 1 else float("nan")
     jump = float(np.max(np.abs(np.diff(r)))) if s.size > 1 else float("nan")
+    runs = _runs(s, ok)
     return ["", f"## Fine scan at {v:g} km/h", "", "![fine scan](fine_scan.png)", "",
             f"Spacings {s.min():g}–{s.max():g} m by {step:g} m ({s.size} runs; one span is {span_m:g} m): the "
             f"trailing pantograph's σ / Fm ranges over {r.min():.3f} (at {s[np.argmin(r)]:g} m)–{r.max():.3f} "
             f"(at {s[np.argmax(r)]:g} m); the largest change between neighbouring spacings is {jump:.3f}. "
             f"{int(ok.sum())} of the {s.size} spacings meet σ ≤ {limit:g} Fm"
-            + (f" ({_ranges(s[ok], step)})" if ok.any() else "") + f"; {_changes_line(s, ok)}"
-            + _period_line(s, ok, step, v, f1)]
+            + (f" ({_ranges(runs)})" if runs else "") + f"; {_changes_line(s, ok)}"
+            + _period_line(runs, v, f1)]
 
 
-def _ranges(values: np.ndarray, step: float) -> str:
-    """'50–60, 75 m' from sorted spacings on a grid of ``step``."""
-    parts, start = [], values[0]
-    for a, b in zip(values, np.r_[values[1:], np.inf]):
-        if b - a > 1.5 * step:
-            parts.append(f"{start:g}" if a == start else f"{start:g}–{a:g}")
-            start = b
-    return ", ".join(parts) + " m"
+def _ranges(runs: list[tuple[float, float]]) -> str:
+    """'50–60, 75 m' from the runs of :func:`_runs`."""
+    return ", ".join(f"{a:g}" if a == b else f"{a:g}–{b:g}" for a, b in runs) + " m"
 
 
 def _changes_line(s: np.ndarray, ok: np.ndarray) -> str:
@@ -212,8 +213,12 @@ def _span_text(values) -> str:
     return f"{lo:g}" if lo == hi else f"{lo:g}–{hi:g}"
 
 
+def _missing(v) -> bool:
+    return v is None or (isinstance(v, float) and np.isnan(v))
+
+
 def _verdict(v) -> str:
-    return "—" if v is None or (isinstance(v, float) and np.isnan(v)) else ("pass" if v else "FAIL")
+    return "—" if _missing(v) else ("pass" if v else "FAIL")
 
 
 def _unverified(cfg: dict) -> list[str]:
@@ -232,7 +237,7 @@ def _provenance(cfg: dict) -> str:
 
 
 def _fmt(v, spec: str) -> str:
-    return "—" if v is None or (isinstance(v, float) and np.isnan(v)) else format(v, spec)
+    return "—" if _missing(v) else format(v, spec)
 
 
 def _markdown(cfg, tab: pd.DataFrame, limit: float, fine: pd.DataFrame | None = None, f1: float | None = None) -> str:

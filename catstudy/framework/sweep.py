@@ -42,10 +42,11 @@ def identify(case: dict) -> None:
 def _one_pantograph(case: dict) -> None:
     """A 1-dof stiffness model has no waves: several pantographs on it would not interact,
     so a case that asks for them is refused rather than run as one."""
-    positions = (case.get("simulation") or {}).get("pantograph_positions_m") or [0.0]
-    for key, n in (("simulation.pantograph_positions_m", len(positions)), ("pantographs", len(case.get("pantographs") or []))):
+    positions = list((case.get("simulation") or {}).get("pantograph_positions_m") or [0.0])
+    n_listed = len(case.get("pantographs") or [])
+    for key, value, n in (("simulation.pantograph_positions_m", positions, len(positions)),
+                          ("pantographs", n_listed, n_listed)):
         if n > 1:
-            value = list(positions) if key.startswith("simulation") else n
             raise ParameterError(key, value, f"several pantographs need model=FE: the 1-dof model {case['model']} has no "
                                              "waves, so its pantographs would not interact (run each one alone)")
 
