@@ -1,5 +1,36 @@
+import os
+import subprocess
+import sys
+import time
+from pathlib import Path
+
 import numpy as np
 import pytest
+
+
+def pytest_configure(config):
+    """The whole suite (``python -m pytest``, no selection): compile the numba kernels once,
+    in two processes side by side, before the test workers start (tests/warm_kernels.py);
+    otherwise every worker and CLI process compiles what it meets first on a fresh clone."""
+    if hasattr(config, "workerinput") or config.invocation_params.args or os.environ.get("CATSTUDY_NO_WARM_UP"):
+        return
+    here = Path(__file__).resolve().parent
+    t0 = time.perf_counter()
+    procs = [subprocess.Popen([sys.executable, str(here / "warm_kernels.py"), part], cwd=here.parent,
+                              stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True) for part in ("fe-cms", "rest")]
+    for p in procs:
+        out = p.communicate()[0]
+        if p.returncode != 0:  # the tests that run these kernels will say what is wrong
+            print(f"warm_kernels.py {p.args[-1]} failed:\n{out[-2000:]}", file=sys.stderr)
+    config.stash[WARM_UP] = time.perf_counter() - t0
+
+
+WARM_UP = pytest.StashKey[float]()
+
+
+def pytest_report_header(config):
+    if WARM_UP in config.stash:
+        return f"numba kernels compiled or loaded before the tests: {config.stash[WARM_UP]:.1f} s"
 
 
 @pytest.fixture(autouse=True, scope="session")
@@ -72,10 +103,6 @@ def paper_system(profiles, model, **pan):
     return System(pantograph(**pan), profiles[stiff], contact_model(contact))
 
 
-import subprocess  # noqa: E402
-import sys  # noqa: E402
-from pathlib import Path  # noqa: E402
-
 from catstudy.paths import conf_dir, searchpath_override  # noqa: E402
 
 CONF_DIR = str(conf_dir())
@@ -100,9 +127,11 @@ def compose(overrides=(), return_hydra_config=False):
 
 
 def run_cli(args, cwd, timeout=600, check=True):
-    """Run the console script in a subprocess; returns CompletedProcess."""
-    r = subprocess.run([sys.executable, "-m", "catstudy.cli", *args], cwd=cwd, capture_output=True, text=True,
-                       timeout=timeout)
+    """Run ``catstudy ARGS`` in its own process (a fork of the CLI server,
+    :mod:`cli_server`); returns CompletedProcess."""
+    import cli_server
+
+    r = cli_server.run(args, cwd, timeout=timeout)
     if check and r.returncode != 0:
         raise AssertionError(f"catstudy {' '.join(args)} failed ({r.returncode}):\n{r.stdout}\n{r.stderr}")
     return r

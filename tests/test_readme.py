@@ -3,12 +3,10 @@ commands excepted: they are what CI itself runs). Each block is a chain of its o
 commands run in order, in an empty folder, and blocks run in parallel."""
 import re
 import shlex
-import shutil
-import subprocess
-import sys
 
 import pytest
 
+import cli_server
 from conftest import REPO
 
 FENCE = re.compile(r"```bash\n(.*?)```", re.S)
@@ -45,11 +43,10 @@ def test_readme_parser_finds_commands_and_drops_comments():
 @pytest.mark.slow
 @pytest.mark.parametrize("block", BLOCKS, ids=[b[0].split()[1] + f"-{i}" for i, b in enumerate(BLOCKS)])
 def test_every_readme_command_runs_as_printed(tmp_path, block):
-    exe = shutil.which("catstudy")
+    """Each command in its own process (a fork of the CLI server, :mod:`cli_server`; the
+    installed console script itself is run by the wheel test and by CI's two commands)."""
     for cmd in block:
-        args = shlex.split(cmd)
-        argv = [exe, *args[1:]] if exe else [sys.executable, "-m", "catstudy.cli", *args[1:]]
-        r = subprocess.run(argv, cwd=tmp_path, capture_output=True, text=True, timeout=900)
+        r = cli_server.run(shlex.split(cmd)[1:], tmp_path, timeout=900)
         assert r.returncode == 0, f"{cmd}\n{r.stdout[-2000:]}\n{r.stderr[-3000:]}"
 
 

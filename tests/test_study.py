@@ -19,6 +19,7 @@ from catstudy import claims as analysis
 from catstudy.studies import optimize as st
 from catstudy.framework.store import load
 from catstudy.studies.optimize import calibration as cal
+import cli_server
 from conftest import compose
 
 TINY = ["optimize=pantograph", "speeds_kmh=[150,200]", "simulation.spans=4", "simulation.transient_spans=2",
@@ -36,9 +37,8 @@ def _study(tmp_path, name="pantograph_nswc"):
     return optuna.load_study(study_name=name, storage=f"sqlite:///{tmp_path / 'store' / 'optuna.db'}")
 
 
-def _cli(args, cwd, **kw):
-    return subprocess.run([sys.executable, "-m", "catstudy.cli", *args], cwd=cwd, capture_output=True, text=True,
-                          timeout=300, **kw)
+def _cli(args, cwd):
+    return cli_server.run(args, cwd, timeout=300)
 
 
 def test_tiny_study_runs_and_resumes_with_provenance_on_every_row(tmp_path):
@@ -283,8 +283,9 @@ def test_killed_study_continues_its_trial_count(tmp_path):
     assert n_done >= 2, f"no two complete trials within 300 s:\n{(tmp_path / 'optimize.log').read_text()[-3000:]}"
     before = len(_study(tmp_path).trials)
     assert before >= 2
-    subprocess.run(args[:-3] + ["optimize.n_trials=1", f"store.path={tmp_path / 'store'}",
-                                f"hydra.run.dir={tmp_path / 'run2'}"], cwd=tmp_path, check=True, capture_output=True)
+    r = cli_server.run(args[3:-3] + ["optimize.n_trials=1", f"store.path={tmp_path / 'store'}",
+                                     f"hydra.run.dir={tmp_path / 'run2'}"], tmp_path)
+    assert r.returncode == 0, r.stderr[-3000:]
     assert len(_study(tmp_path).trials) == before + 1
 
 
