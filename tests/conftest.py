@@ -12,8 +12,7 @@ def pytest_configure(config):
     """The whole suite (``python -m pytest``, no selection): compile the numba kernels once,
     in two processes side by side, before the test workers start (tests/warm_kernels.py);
     otherwise every worker and CLI process compiles what it meets first on a fresh clone."""
-    selected = config.option.file_or_dir or config.option.keyword or config.option.markexpr
-    if hasattr(config, "workerinput") or selected or os.environ.get("CATSTUDY_NO_WARM_UP"):
+    if hasattr(config, "workerinput") or config.invocation_params.args or os.environ.get("CATSTUDY_NO_WARM_UP"):
         return
     here = Path(__file__).resolve().parent
     t0 = time.perf_counter()
