@@ -1,36 +1,5 @@
-import os
-import subprocess
-import sys
-import time
-from pathlib import Path
-
 import numpy as np
 import pytest
-
-
-def pytest_configure(config):
-    """The whole suite (``python -m pytest``, no selection): compile the numba kernels once,
-    in two processes side by side, before the test workers start (tests/warm_kernels.py);
-    otherwise every worker and CLI process compiles what it meets first on a fresh clone."""
-    if hasattr(config, "workerinput") or config.invocation_params.args or os.environ.get("CATSTUDY_NO_WARM_UP"):
-        return
-    here = Path(__file__).resolve().parent
-    t0 = time.perf_counter()
-    procs = [subprocess.Popen([sys.executable, str(here / "warm_kernels.py"), part], cwd=here.parent,
-                              stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True) for part in ("fe-cms", "rest")]
-    for p in procs:
-        out = p.communicate()[0]
-        if p.returncode != 0:  # the tests that run these kernels will say what is wrong
-            print(f"warm_kernels.py {p.args[-1]} failed:\n{out[-2000:]}", file=sys.stderr)
-    config.stash[WARM_UP] = time.perf_counter() - t0
-
-
-WARM_UP = pytest.StashKey[float]()
-
-
-def pytest_report_header(config):
-    if WARM_UP in config.stash:
-        return f"numba kernels compiled or loaded before the tests: {config.stash[WARM_UP]:.1f} s"
 
 
 @pytest.fixture(autouse=True, scope="session")
@@ -102,6 +71,8 @@ def paper_system(profiles, model, **pan):
                       "NSNC": ("NS", "noncontact"), "NSWC": ("NS", "lagrange")}[model]
     return System(pantograph(**pan), profiles[stiff], contact_model(contact))
 
+
+from pathlib import Path  # noqa: E402
 
 from catstudy.paths import conf_dir, searchpath_override  # noqa: E402
 
