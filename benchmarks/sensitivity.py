@@ -48,11 +48,12 @@ def direct(cases, profile) -> float:
     return time.perf_counter() - t0
 
 
-def through_grid(scfg: dict, store: Path) -> tuple[float, float]:
-    """(wall of run_sweep on an empty store, sum of the per-case kernel walls it recorded)."""
+def through_grid(scfg: dict, store: Path, experiment: str) -> tuple[float, float]:
+    """(wall of run_sweep of every case into ``store`` under a new experiment name, sum of
+    the per-case kernel walls it recorded)."""
     from catstudy.framework.sweep import run_sweep
 
-    cfg = {**scfg, "store": {**scfg["store"], "path": str(store)}}
+    cfg = {**scfg, "experiment_name": experiment, "store": {**scfg["store"], "path": str(store)}}
     t0 = time.perf_counter()
     df = run_sweep(cfg)
     return time.perf_counter() - t0, float(df["wall_time_s"].sum())
@@ -78,10 +79,11 @@ def main():
         runner.warm_up(cases[:1])
         profile = oned.profile_from_arrays(runner.shared_of(cases[0]))
         direct(cases[:8], profile)  # compile/load this contact model's kernel specialisation
+        t_first, _ = through_grid(scfg, tmp / "store", "bench_first")  # an empty store: the table is computed
         t_direct, t_grid, t_kernel = [], [], []
-        for rep in range(2):  # interleaved: the machine is shared, keep the best of each
+        for rep in range(3):  # interleaved: the machine is shared, keep the best of each
             t_direct.append(direct(cases, profile))
-            wall, kern = through_grid(scfg, tmp / f"store{rep}")
+            wall, kern = through_grid(scfg, tmp / "store", f"bench_{rep}")  # a new study on the same line
             t_grid.append(wall)
             t_kernel.append(kern)
     m = len(cases)
@@ -90,11 +92,12 @@ def main():
     rec.say(f"{m} cases (Sobol N={n}, {problem.method}, {len(problem.names)} parameters), NSWC at 250 km/h, "
           f"{spans} spans = {steps:.0f} steps per case")
     rec.say(f"direct kernel calls : {td:7.3f} s = {m / td:7.1f} evaluations/s")
-    rec.say(f"through run_sweep   : {tg:7.3f} s = {m / tg:7.1f} evaluations/s (store on, sequential; "
-          f"includes the stiffness table {t_profile:.2f} s, computed once per run)")
+    rec.say(f"through run_sweep   : {tg:7.3f} s = {m / tg:7.1f} evaluations/s (store on, sequential; a new "
+          f"study on a line whose stiffness table is in the store's cache)")
     rec.say(f"framework overhead  : {(tg - td) / td * 100:6.1f} % of the direct time (goal <= 10 %); "
-          f"{(tg - td) / m * 1e3:.2f} ms per case; without the one-off stiffness table "
-          f"{(tg - t_profile - td) / td * 100:.1f} %")
+          f"{(tg - td) / m * 1e3:.2f} ms per case")
+    rec.say(f"first study into an empty store: {t_first:7.3f} s ({(t_first - td) / td * 100:.1f} % over direct; "
+          f"it computes the stiffness table, {t_profile:.2f} s once per line)")
     rec.say(f"kernel time recorded inside the sweep: {min(t_kernel):.3f} s (vs direct {td:.3f} s)")
 
     rec.save()

@@ -151,12 +151,17 @@ class _Server:
             req = {"args": [str(a) for a in args], "cwd": str(cwd), "env": env, "stdout": str(out), "stderr": str(err)}
             self.proc.stdin.write(json.dumps(req) + "\n")
             self.proc.stdin.flush()
-            pid = json.loads(self._line(60))["pid"]
+            started = self._line(60)
+            if not started:
+                raise RuntimeError(f"the catstudy CLI server stopped (exit {self.proc.poll()}) before running {args}")
+            pid = json.loads(started)["pid"]
             reply = self._line(timeout)
             if reply is None:
                 os.killpg(pid, signal.SIGKILL)
                 self._line(60)
                 raise subprocess.TimeoutExpired(["catstudy", *args], timeout, out.read_text(), err.read_text())
+            if not reply:
+                raise RuntimeError(f"the catstudy CLI server stopped (exit {self.proc.poll()}) while running {args}")
             code = json.loads(reply)["code"]
             return subprocess.CompletedProcess(["catstudy", *args], code, out.read_text(errors="replace"),
                                                err.read_text(errors="replace"))

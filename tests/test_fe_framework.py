@@ -87,9 +87,7 @@ def test_fe_sweep_stores_resumes_and_draws(tmp_path):
     parts = sorted((tmp_path / "st").rglob("part-*.parquet"))
     run_cli(args[:-1] + [f"hydra.run.dir={tmp_path / 'run2'}"], cwd=tmp_path)
     assert sorted((tmp_path / "st").rglob("part-*.parquet")) == parts  # resume: nothing recomputed
-    r = run_cli(["assess", *SHORT, "speeds_kmh=[200,280]", "assessment.s0_run.spacing_m=30", f"store.path={tmp_path / 'st'}",
-                 f"hydra.run.dir={tmp_path / 'a'}"], cwd=tmp_path)
-    assert "passes" in r.stdout and (tmp_path / "a" / "assessment.parquet").exists()
+    # `catstudy assess` of FE rows (its S0 run): the README's FE block and test_assess_judges_... below
 
 
 @pytest.mark.slow
@@ -137,6 +135,7 @@ def test_assess_judges_the_rows_of_its_configuration_with_reasons_and_a_true_s0_
     run_sweep(compose(over + ["catenary.contact_wire.tension=22000"]))  # another line, same experiment
     cfg = compose(over + ["assessment.steady_arm_uplift.space_mm=200", "assessment.s0_run.spacing_m=30"])
     table = assess(cfg, tmp_path / "a")
+    assert pd.read_parquet(tmp_path / "a" / "assessment.parquet")["case_id"].tolist() == table["case_id"].tolist()
     assert len(table) == 1 and table["case_id"].isin({c["case_id"] for c in prepare(cfg)}).all()
     row = table.iloc[0]
     s0 = load(tmp_path / "st", experiment="default_S0")
