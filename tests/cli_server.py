@@ -1,15 +1,17 @@
 """Run ``catstudy`` commands in forked processes of one server that imported catstudy once.
 
-Every CLI test used to start a fresh interpreter, and about 1.5-2.5 s of each command was
-importing numba, pandas, Hydra, Optuna and matplotlib and loading the compiled kernels,
-some 70 times a suite. The server (one per test process, started on first use) imports
-all that once; each command then runs in a fork of it: its own process, cwd, environment,
-stdout/stderr (files), signal handlers and exit code, calling the console script's entry
-point ``catstudy.cli.main`` with the command's arguments, exactly as ``catstudy`` does.
+Every CLI test used to start a fresh interpreter, and 1-2 s of each command was importing
+numba, pandas, Hydra, Optuna and matplotlib, some 70 times a suite. The server (one per
+test process, started on first use) imports all that once; each command then runs in a
+fork of it: its own process and process group, cwd, environment, stdin/stdout/stderr,
+signal handlers and exit code, running the console script's ``sys.exit(main())`` with
+the command's arguments, and exiting as the interpreter does (threads joined, exit
+functions run). Its kernels load from numba's disk cache, as in a fresh process.
 
-What needs a real interpreter start (the console script of an installed wheel, interrupts
-sent to a process group, a fresh process loading kernels from the disk cache, workers of one
-study in parallel) is still tested with real subprocesses.
+What a fork does not show (a cold interpreter start: import-time errors or output, the
+installed console script) is tested with real processes: every command once in
+``test_cli.py::test_every_command_runs_in_a_fresh_interpreter``, the wheel's console script
+in ``test_trust.py``, interrupts sent to a process, workers of one study in parallel.
 
     python tests/cli_server.py          (the server: requests on stdin, one JSON line each)
 """
@@ -20,11 +22,13 @@ import io
 import json
 import os
 import select
+import shutil
 import signal
 import subprocess
 import sys
 import tempfile
 import threading
+import time
 from pathlib import Path
 
 REPO = Path(__file__).resolve().parents[1]
@@ -32,8 +36,9 @@ REPO = Path(__file__).resolve().parents[1]
 
 # ---- the server ---------------------------------------------------------------------
 def _preload() -> None:
-    """What every command would import, and the 1-dof kernels of every contact model
-    loaded (numba's registries included): inherited by each fork."""
+    """What every command imports, and numba's start-up (its registries load on the first
+    call of any compiled function); inherited by each fork. The kernels themselves load
+    from the disk cache in each command, as in a fresh process (nothing is compiled here)."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -42,23 +47,14 @@ def _preload() -> None:
     import pandas  # noqa: F401
     import pyarrow.parquet  # noqa: F401
     import scipy.signal  # noqa: F401
+    from numba import njit
 
     import catstudy.cli  # noqa: F401
     import catstudy.commands  # noqa: F401
     import catstudy.configuration  # noqa: F401
     import catstudy.framework.sweep  # noqa: F401
-    from catstudy.dynamics.contact import MODELS, contact_model
-    from catstudy.dynamics.pantograph import PantographParams
-    from catstudy.dynamics.profile import StiffnessProfile
-    from catstudy.dynamics.simulate import SimulationSettings, System, simulate
 
-    for name in MODELS:
-        try:
-            s = System(PantographParams(6.5, 120, 39000, 8.5, 30, 0, 54), StiffnessProfile.constant(3000.0, 50.0),
-                       contact_model(name))
-            simulate(s, SimulationSettings(400.0, spans=1, transient_spans=0, dt=1e-4))
-        except Exception:  # noqa: BLE001 - a model that needs parameters loads on first use instead
-            pass
+    njit(lambda x: x + 1.0)(1.0)
 
 
 def _text_stream(fd: int):
@@ -66,50 +62,62 @@ def _text_stream(fd: int):
                             errors="backslashreplace")
 
 
+def _become(req: dict) -> None:
+    """The command's own process: group, signal handlers, cwd, environment, stdin/out/err."""
+    os.setpgid(0, 0)  # its own group: a timeout kills it and whatever it started
+    signal.signal(signal.SIGINT, signal.default_int_handler)
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
+    os.chdir(req["cwd"])
+    os.environ.clear()
+    os.environ.update(req["env"])
+    fds = [os.open(os.devnull, os.O_RDONLY), os.open(req["stdout"], os.O_WRONLY | os.O_TRUNC),
+           os.open(req["stderr"], os.O_WRONLY | os.O_TRUNC)]
+    for target, fd in enumerate(fds):
+        os.dup2(fd, target)
+        os.close(fd)
+    sys.stdin = io.TextIOWrapper(io.FileIO(0, "r", closefd=False))
+    sys.stdout, sys.stderr = _text_stream(1), _text_stream(2)
+    sys.argv = ["catstudy", *req["args"]]
+
+
 def _child(req: dict) -> None:
-    """In the fork: become the command's process, run it, exit with its code."""
-    code = 1
+    """In the fork: become the command's process, run the console script's ``sys.exit(main())``
+    and exit as the interpreter would (threads joined, exit functions run)."""
+    import traceback
+
     try:
-        os.setpgid(0, 0)  # its own group: a timeout kills it and whatever it started
-        signal.signal(signal.SIGINT, signal.default_int_handler)
-        signal.signal(signal.SIGTERM, signal.SIG_DFL)
-        os.chdir(req["cwd"])
-        os.environ.clear()
-        os.environ.update(req["env"])
-        fds = [os.open(os.devnull, os.O_RDONLY), os.open(req["stdout"], os.O_WRONLY | os.O_TRUNC),
-               os.open(req["stderr"], os.O_WRONLY | os.O_TRUNC)]
-        for target, fd in enumerate(fds):
-            os.dup2(fd, target)
-            os.close(fd)
-        sys.stdin = io.TextIOWrapper(io.FileIO(0, "r", closefd=False))
-        sys.stdout, sys.stderr = _text_stream(1), _text_stream(2)
-        sys.argv = ["catstudy", *req["args"]]
+        _become(req)
+    except BaseException:  # noqa: BLE001 - said on the server's stderr (the caller's), exit 1
+        traceback.print_exc()
+        os._exit(1)
+    code, interrupted = 1, False
+    try:
         from catstudy.cli import main
 
-        try:
-            main(list(req["args"]))
-            code = 0
-        except SystemExit as e:
-            if e.code is None or isinstance(e.code, int):
-                code = e.code or 0
-            else:
-                print(e.code, file=sys.stderr)
-                code = 1
-        except KeyboardInterrupt:
-            code = 130
-        except BaseException:  # noqa: BLE001 - as the interpreter would: traceback, exit 1
-            import traceback
-
-            traceback.print_exc()
-            code = 1
-        threading._shutdown()  # what an interpreter's exit runs: join the threads (loky's executor manager
-        atexit._run_exitfuncs()  # registers its shutdown here), then the exit functions
+        raise SystemExit(main(list(req["args"])))
+    except SystemExit as e:
+        if e.code is None or isinstance(e.code, int):
+            code = e.code or 0
+        else:
+            print(e.code, file=sys.stderr)
+    except KeyboardInterrupt:  # uncaught: a traceback, then death by SIGINT (returncode -2)
+        traceback.print_exc()
+        interrupted = True
+    except BaseException:  # noqa: BLE001 - as the interpreter would: traceback, exit 1
+        traceback.print_exc()
+    try:
+        atexit.unregister(shutil.rmtree)  # matplotlib's temporary config folder belongs to the server
+        threading._shutdown()  # an interpreter's exit: join the threads (loky's executor manager
+        atexit._run_exitfuncs()  # registers its shutdown there), then the exit functions
     finally:
         for stream in (sys.stdout, sys.stderr):
             try:
                 stream.flush()
             except Exception:  # noqa: BLE001
                 pass
+        if interrupted:
+            signal.signal(signal.SIGINT, signal.SIG_DFL)
+            os.kill(os.getpid(), signal.SIGINT)
         os._exit(code)
 
 
@@ -122,47 +130,78 @@ def serve() -> None:
         req = json.loads(line)
         pid = os.fork()
         if pid == 0:
+            control.close()
             _child(req)
+        try:
+            os.setpgid(pid, pid)  # also here: the caller may kill the group before the child set it
+        except OSError:
+            pass
         control.write(json.dumps({"pid": pid}) + "\n")
         _, status = os.waitpid(pid, 0)
         control.write(json.dumps({"code": os.waitstatus_to_exitcode(status)}) + "\n")
 
 
 # ---- the client ---------------------------------------------------------------------
+class ServerError(RuntimeError):
+    """The server stopped or answered out of turn (it is then replaced)."""
+
+
 class _Server:
     def __init__(self):
-        env = dict(os.environ, PYTHONPATH=os.pathsep.join([str(REPO / "tests"), os.environ.get("PYTHONPATH", "")]))
         self.proc = subprocess.Popen([sys.executable, str(Path(__file__).resolve())], stdin=subprocess.PIPE,
-                                     stdout=subprocess.PIPE, text=True, cwd=REPO, env=env, bufsize=1)
+                                     stdout=subprocess.PIPE, cwd=REPO, bufsize=0)
+        self.buf = b""
         self.lock = threading.Lock()
         if self._line(600) != "ready":
-            raise RuntimeError("the catstudy CLI server did not start")
+            self.close()
+            raise ServerError("the catstudy CLI server did not start (its stderr is the test's)")
 
     def _line(self, timeout):
-        ready, _, _ = select.select([self.proc.stdout], [], [], timeout)
-        if not ready:
+        """The next control line, or None after ``timeout`` seconds or at end of file (an
+        unbuffered pipe and an own buffer: select() never misses a line already read)."""
+        deadline = time.monotonic() + timeout
+        fd = self.proc.stdout.fileno()
+        while b"\n" not in self.buf:
+            left = deadline - time.monotonic()
+            if left <= 0 or not select.select([fd], [], [], left)[0]:
+                return None
+            chunk = os.read(fd, 65536)
+            if not chunk:
+                return None
+            self.buf += chunk
+        line, self.buf = self.buf.split(b"\n", 1)
+        return line.decode().strip()
+
+    def _reply(self, timeout, key):
+        line = self._line(timeout)
+        if line is None:
             return None
-        return self.proc.stdout.readline().strip()
+        reply = json.loads(line)
+        if key not in reply:
+            raise ServerError(f"the catstudy CLI server answered {reply} where {key!r} was due")
+        return reply[key]
 
     def run(self, args, cwd, env, timeout):
         with self.lock, tempfile.TemporaryDirectory(prefix="catstudy-cli-") as tmp:
             out, err = Path(tmp) / "stdout", Path(tmp) / "stderr"
             out.touch(), err.touch()
-            req = {"args": [str(a) for a in args], "cwd": str(cwd), "env": env, "stdout": str(out), "stderr": str(err)}
-            self.proc.stdin.write(json.dumps(req) + "\n")
+            req = {"args": [str(a) for a in args], "cwd": os.path.abspath(cwd), "env": env, "stdout": str(out),
+                   "stderr": str(err)}
+            self.proc.stdin.write((json.dumps(req) + "\n").encode())
             self.proc.stdin.flush()
-            started = self._line(60)
-            if not started:
-                raise RuntimeError(f"the catstudy CLI server stopped (exit {self.proc.poll()}) before running {args}")
-            pid = json.loads(started)["pid"]
-            reply = self._line(timeout)
-            if reply is None:
-                os.killpg(pid, signal.SIGKILL)
-                self._line(60)
-                raise subprocess.TimeoutExpired(["catstudy", *args], timeout, out.read_text(), err.read_text())
-            if not reply:
-                raise RuntimeError(f"the catstudy CLI server stopped (exit {self.proc.poll()}) while running {args}")
-            code = json.loads(reply)["code"]
+            pid = self._reply(60, "pid")
+            if pid is None:
+                raise ServerError(f"the catstudy CLI server stopped (exit {self.proc.poll()}) before running {args}")
+            code = self._reply(timeout, "code")
+            if code is None:
+                try:
+                    os.killpg(pid, signal.SIGKILL)
+                except ProcessLookupError:
+                    pass
+                if self._reply(60, "code") is None:
+                    raise ServerError(f"the catstudy CLI server stopped (exit {self.proc.poll()}) running {args}")
+                raise subprocess.TimeoutExpired(["catstudy", *args], timeout, out.read_text(errors="replace"),
+                                                err.read_text(errors="replace"))
             return subprocess.CompletedProcess(["catstudy", *args], code, out.read_text(errors="replace"),
                                                err.read_text(errors="replace"))
 
@@ -173,6 +212,8 @@ class _Server:
                 self.proc.wait(timeout=10)
             except subprocess.TimeoutExpired:
                 self.proc.kill()
+                self.proc.wait()
+        self.proc.stdout.close()
 
 
 _SERVER: _Server | None = None
@@ -180,12 +221,19 @@ _SERVER: _Server | None = None
 
 def run(args, cwd, timeout: float = 600, env: dict | None = None) -> subprocess.CompletedProcess:
     """``catstudy ARGS`` run in ``cwd`` (environment: this process's, or ``env``) in a fork
-    of the server; a CompletedProcess with its exit code, stdout and stderr."""
+    of the server; a CompletedProcess with its exit code, stdout and stderr. A server that
+    stopped or fell out of step (an interrupt between its replies) is replaced."""
     global _SERVER
     if _SERVER is None or _SERVER.proc.poll() is not None:
         _SERVER = _Server()
         atexit.register(_SERVER.close)
-    return _SERVER.run(args, cwd, dict(os.environ if env is None else env), timeout)
+    try:
+        return _SERVER.run(args, cwd, dict(os.environ if env is None else env), timeout)
+    except BaseException as e:
+        if not isinstance(e, subprocess.TimeoutExpired):  # out of step: start afresh next time
+            _SERVER.close()
+            _SERVER = None
+        raise
 
 
 if __name__ == "__main__":

@@ -85,3 +85,31 @@ def test_output_subdir_null_records_no_hydra_folder(tmp_path):
         assert r.returncode == 0, r.stderr
     assert (tmp_path / "plain" / ".hydra" / "config.yaml").exists()
     assert (tmp_path / "null" / "stiffness.parquet").exists() and not (tmp_path / "null" / ".hydra").exists()
+
+
+def test_every_module_imports_silently_in_a_fresh_interpreter():
+    """The CLI tests run commands in forks of a server that imported catstudy once
+    (tests/cli_server.py), which would hide an import-time error or print: here every
+    module is imported by a new interpreter, which must say nothing."""
+    code = ("import importlib, pkgutil, catstudy\n"
+            "for m in pkgutil.walk_packages(catstudy.__path__, 'catstudy.'):\n"
+            "    importlib.import_module(m.name)\n")
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0 and r.stdout == "" and r.stderr == "", r.stderr[-3000:]
+
+
+def test_the_commands_the_fork_tests_run_also_run_from_a_cold_start(tmp_path):
+    """What no other test starts as a real process (sweep, stiffness, optimize and report
+    are): simulate, store list / verify, and assess (its one-line refusal of a 1-dof model)."""
+    base = [sys.executable, "-m", "catstudy.cli"]
+    quick = ["model=SSNC", "speed_kmh=200", "stiffness=smooth", "stiffness.k_max=4600", "stiffness.k_min=2000",
+             "simulation.spans=3", "simulation.transient_spans=1"]
+    for args, code in ((["simulate", *quick, f"hydra.run.dir={tmp_path / 'sim'}"], 0),
+                       (["sweep", *quick[:1], "speeds_kmh=[200]", *quick[2:], "store.path=st",
+                         f"hydra.run.dir={tmp_path / 'sw'}"], 0),
+                       (["store", "list", "st"], 0), (["store", "verify", "st"], 0),
+                       (["assess", "model=NSWC", "speeds_kmh=[200]", "store.path=st"], 2)):
+        r = subprocess.run([*base, *args], cwd=tmp_path, capture_output=True, text=True, timeout=300)
+        assert r.returncode == code, f"catstudy {' '.join(args)}: {r.stderr[-2000:]}"
+    assert (tmp_path / "sim" / "stats.json").exists()
+    assert "model=FE" in r.stderr and len(r.stderr.strip().splitlines()) == 1

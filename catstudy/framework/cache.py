@@ -10,7 +10,10 @@ any work leaves nothing behind.
 
 - An entry is a folder ``<name>/`` of ``.npy`` files (one per array) and a
   ``manifest.json`` naming each array with its shape, dtype and checksum; arrays load
-  with ``mmap_mode='r'`` (cheap, and shared between the processes of one machine).
+  memory-mapped (cheap, and shared between the processes of one machine), copy-on-write
+  (``mmap_mode='c'``: nothing ever reaches the file). Writable like the arrays a basis
+  is built with, they are of the same numba type: a read-only array would make numba
+  compile every FE kernel a second time (13 s for cms, 8 s for modal, per fresh cache).
 - It is written under a temporary name in the cache folder, then renamed: readers never
   see part of an entry.
 - One builder at a time per name: ``fcntl.flock`` on ``<name>.lock``; a second process
@@ -138,7 +141,7 @@ class DirectoryCache:
                 raise ValueError(f"format {manifest.get('format')!r}")
             out = {}
             for key, meta in manifest["arrays"].items():
-                a = np.load(path / meta["file"], mmap_mode="r", allow_pickle=False)
+                a = np.load(path / meta["file"], mmap_mode="c", allow_pickle=False)
                 if list(a.shape) != meta["shape"] or str(a.dtype) != meta["dtype"]:
                     raise ValueError(f"{meta['file']}: shape {a.shape} {a.dtype}, "
                                      f"manifest {meta['shape']} {meta['dtype']}")
