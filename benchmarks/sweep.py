@@ -8,7 +8,8 @@ Printed, all measured in this run:
     stage, contact f = max(0, k y1), no event location; written here), catstudy's
     compiled kernel alone, catstudy's simulate() per case (set-up and checks included),
     and the whole CLI (``catstudy sweep experiment=paper_sweep``, warm: a first run into a
-    throwaway store fills the caches, a second into a fresh empty store is timed), each as
+    throwaway store fills the caches (numba's, and the machine cache that keeps the
+    stiffness tables for every store), a second into a fresh empty store is timed), each as
     a time and a ratio to the minimal kernel;
   * per case (a shorter run of the same case, --baseline-spans) against two scipy
     solve_ivp baselines with event location at contact changes:
@@ -247,9 +248,11 @@ def time_cli(*extra):
     cmd = [sys.executable, "-m", "catstudy.cli", "sweep", "experiment=paper_sweep", "parallel.progress=false", *extra]
     times = []
     with tempfile.TemporaryDirectory() as d:
+        env = dict(os.environ, CATSTUDY_CACHE_DIR=f"{d}/machine")  # this run's own machine cache
         for i in range(2):  # warm-up into a throwaway store, then timed into a fresh one
             t0 = time.perf_counter()
-            subprocess.run([*cmd, f"store.path={d}/store{i}"], cwd=d, check=True, capture_output=True, text=True)
+            subprocess.run([*cmd, f"store.path={d}/store{i}"], cwd=d, check=True, capture_output=True, text=True,
+                           env=env)
             times.append(time.perf_counter() - t0)
     return times[1]
 

@@ -1,5 +1,24 @@
+import os
+import shutil
+import tempfile
+
 import numpy as np
 import pytest
+
+
+def pytest_configure(config):
+    """One machine cache of small shared data (stiffness tables) for the session, not the
+    user's: set before the test workers start, so that they, the CLI server and every
+    command they run share it (catstudy.framework.cache.machine_cache_folder)."""
+    if not hasattr(config, "workerinput") and "CATSTUDY_TEST_CACHE_DIR" not in os.environ:
+        os.environ["CATSTUDY_TEST_CACHE_DIR"] = os.environ["CATSTUDY_CACHE_DIR"] = tempfile.mkdtemp(
+            prefix="catstudy-test-cache-")
+
+
+def pytest_unconfigure(config):
+    if not hasattr(config, "workerinput") and os.environ.get("CATSTUDY_TEST_CACHE_DIR"):
+        shutil.rmtree(os.environ.pop("CATSTUDY_TEST_CACHE_DIR"), ignore_errors=True)
+        os.environ.pop("CATSTUDY_CACHE_DIR", None)
 
 
 @pytest.fixture(autouse=True, scope="session")

@@ -129,3 +129,39 @@ def test_basis_through_the_cache_is_the_built_one_and_no_cache_keeps_nothing(tmp
         np.testing.assert_array_equal(getattr(stored, k), v)
     other = cms_module.cms_basis(cat, 50.0, cache=DirectoryCache(tmp_path))  # another cut-off: another entry
     assert len(builds) == 4 and other.n_modes > plain.n_modes
+
+
+def test_layered_cache_keeps_small_entries_for_the_machine_and_large_ones_in_the_store(tmp_path):
+    from catstudy.framework.cache import LayeredCache
+
+    store, machine = DirectoryCache(tmp_path / "store"), DirectoryCache(tmp_path / "machine")
+    cache = LayeredCache(store, machine, small_bytes=1000)
+    small, large = {"k": np.arange(10.0)}, {"phi": np.zeros(1000)}
+    assert cache.get("small") is None and not (tmp_path / "store").exists()  # reading creates nothing
+    cache.put("small", small)
+    cache.get_or_build("large", lambda: large)
+    assert (tmp_path / "store" / "small").is_dir() and (tmp_path / "machine" / "small").is_dir()
+    assert (tmp_path / "store" / "large").is_dir() and not (tmp_path / "machine" / "large").exists()
+    other = LayeredCache(DirectoryCache(tmp_path / "store2"), DirectoryCache(tmp_path / "machine"), small_bytes=1000)
+    np.testing.assert_array_equal(other.get("small")["k"], small["k"])  # a new store reads the machine's
+    built = other.get_or_build("small", lambda: pytest.fail("built again"))
+    np.testing.assert_array_equal(built["k"], small["k"])
+    assert (tmp_path / "store2" / "small").is_dir()  # and keeps its own copy once it may write
+    assert other.get("large") is None  # a large entry is its store's only
+
+
+def test_a_new_store_on_the_same_line_reuses_the_stiffness_table(tmp_path, monkeypatch):
+    """Through the machine cache (per physics version): the second store's sweep runs no
+    nested Newton, and gives the same numbers."""
+    from catstudy.framework.sweep import run_sweep
+    from catstudy.models import oned
+    from conftest import compose
+
+    monkeypatch.setenv("CATSTUDY_CACHE_DIR", str(tmp_path / "machine"))
+    over = ["model=NSWC", "speeds_kmh=[200]", "stiffness.points=101", "simulation.spans=4",
+            "simulation.transient_spans=2", "parallel.progress=false"]
+    first = run_sweep(compose(over + [f"store.path={tmp_path / 'a'}"]))
+    monkeypatch.setattr(oned, "nonsmooth_table", lambda case: pytest.fail("the table was computed again"))
+    second = run_sweep(compose(over + [f"store.path={tmp_path / 'b'}"]))
+    assert second["f_max_N"].tolist() == first["f_max_N"].tolist()
+    assert list((tmp_path / "machine").rglob("stiffness_table_*")) and list((tmp_path / "a").rglob("stiffness_table_*"))

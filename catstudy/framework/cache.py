@@ -22,6 +22,9 @@ any work leaves nothing behind.
   mismatch) is moved to ``quarantine/`` with one warning and built again.
 - A small in-process memo keeps the last few entries.
 
+:class:`LayeredCache` puts a store's cache in front of this machine's, which keeps the small
+entries (stiffness tables) for every store on the machine.
+
 It imports no other framework module.
 """
 from __future__ import annotations
@@ -196,6 +199,59 @@ class MemoryCache(DirectoryCache):
     def __setstate__(self, state):
         self.__init__(state["memo_size"])
         self._memo.update(state["memo"])
+
+
+class LayeredCache:
+    """A store's cache in front of this machine's (:func:`machine_cache_folder`): an entry is
+    read from the store's, else from the machine's; what is stored goes into the store's,
+    and an entry of at most ``small_bytes`` (a 1-dof stiffness table: a few kB) into the
+    machine's as well, so that a new store on the same line reuses it instead of running
+    the nested Newton again. Large entries (FE bases, up to ~100 MB) stay in their store.
+    Both folders are per physics version, so nothing other code computed is reused."""
+
+    def __init__(self, store: DirectoryCache, machine: DirectoryCache | None, small_bytes: int = 1_000_000):
+        self.store, self.machine, self.small_bytes = store, machine, int(small_bytes)
+
+    def __repr__(self) -> str:
+        return f"LayeredCache({self.store!r}, {self.machine!r})"
+
+    def _small(self, arrays: dict) -> bool:
+        return self.machine is not None and sum(np.asarray(a).nbytes for a in arrays.values()) <= self.small_bytes
+
+    def get(self, name: str) -> dict | None:
+        """The arrays stored under ``name`` in either cache, or None; creates nothing."""
+        arrays = self.store.get(name)
+        if arrays is None and self.machine is not None:
+            arrays = self.machine.get(name)
+        return arrays
+
+    def put(self, name: str, arrays: dict) -> None:
+        self.store.put(name, arrays)
+        if self._small(arrays):
+            self.machine.put(name, arrays)
+
+    def get_or_build(self, name: str, build: Callable[[], dict]) -> dict:
+        def from_machine_or_build():
+            found = self.machine.get(name) if self.machine is not None else None
+            return found if found is not None else build()
+
+        arrays = self.store.get_or_build(name, from_machine_or_build)
+        if self._small(arrays) and self.machine.get(name) is None:
+            self.machine.put(name, arrays)
+        return arrays
+
+
+def machine_cache_folder() -> Path | None:
+    """This machine's cache of small shared data, ``$CATSTUDY_CACHE_DIR`` or
+    ``$XDG_CACHE_HOME/catstudy/shared`` (``~/.cache/catstudy/shared``); None when it cannot
+    be created or written (then only the store's cache is used)."""
+    base = os.environ.get("CATSTUDY_CACHE_DIR")
+    folder = Path(base) if base else Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache") / "catstudy" / "shared"
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+    except OSError:
+        return None
+    return folder if os.access(folder, os.W_OK | os.X_OK) else None
 
 
 def _check_name(name) -> None:

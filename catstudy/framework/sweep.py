@@ -40,14 +40,18 @@ def identify(case: dict, memo: dict | None = None) -> None:
 
 def context_for(store: "Store | None", progress: bool = True) -> RunContext:
     """Where families keep what they prepare once (stiffness tables, FE modal bases): under
-    the store, one folder per physics version (so nothing other code computed is reused), or
-    in this process without a store."""
-    from .cache import DirectoryCache, MemoryCache
+    the store, one folder per physics version (so nothing other code computed is reused),
+    with this machine's cache of small entries behind it (:class:`~.cache.LayeredCache`: a
+    new store on a line reuses its stiffness table); in this process without a store."""
+    from .cache import DirectoryCache, LayeredCache, MemoryCache, machine_cache_folder
     from .provenance import physics_version
 
     if store is None:
         return RunContext(cache=MemoryCache(), progress=progress)
-    return RunContext(cache=DirectoryCache(store.path / "cache" / physics_version()), progress=progress)
+    machine = machine_cache_folder()
+    return RunContext(cache=LayeredCache(DirectoryCache(store.path / "cache" / physics_version()),
+                                         None if machine is None else DirectoryCache(machine / physics_version())),
+                      progress=progress)
 
 
 def warn(cases: list[dict]) -> None:
