@@ -6,6 +6,7 @@ parameters. Prints evaluations per second and the framework's overhead (goal <= 
 
     python benchmarks/sensitivity.py [N] [spans]      (defaults: N=32 -> 448 cases, 6 spans)
 """
+import os
 import sys
 import tempfile
 import time
@@ -70,6 +71,7 @@ def main():
 
     with tempfile.TemporaryDirectory() as tmp:
         tmp = Path(tmp)
+        os.environ["CATSTUDY_CACHE_DIR"] = str(tmp / "machine")  # an empty machine cache: the first study computes
         problem, X, scfg, table = prepare_study(study_config(tmp / "unused", n, spans))
         cases = prepare(scfg)
         t0 = time.perf_counter()
@@ -81,7 +83,7 @@ def main():
         direct(cases[:8], profile)  # compile/load this contact model's kernel specialisation
         t_first, _ = through_grid(scfg, tmp / "store", "bench_first")  # an empty store: the table is computed
         t_direct, t_grid, t_kernel = [], [], []
-        for rep in range(3):  # interleaved: the machine is shared, keep the best of each
+        for rep in range(5):  # interleaved: the machine is shared, keep the best of each
             t_direct.append(direct(cases, profile))
             wall, kern = through_grid(scfg, tmp / "store", f"bench_{rep}")  # a new study on the same line
             t_grid.append(wall)
