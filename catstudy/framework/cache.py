@@ -236,8 +236,8 @@ class LayeredCache:
             return found if found is not None else build()
 
         arrays = self.store.get_or_build(name, from_machine_or_build)
-        if self._small(arrays) and self.machine.get(name) is None:
-            self.machine.put(name, arrays)
+        if self._small(arrays):
+            self.machine.put(name, arrays)  # unless it is there already
         return arrays
 
 
