@@ -9,9 +9,10 @@ the command's arguments, and exiting as the interpreter does (threads joined, ex
 functions run). Its kernels load from numba's disk cache, as in a fresh process.
 
 What a fork does not show (a cold interpreter start: import-time errors or output, the
-installed console script) is tested with real processes: every command once in
-``test_cli.py::test_every_command_runs_in_a_fresh_interpreter``, the wheel's console script
-in ``test_trust.py``, interrupts sent to a process, workers of one study in parallel.
+installed console script) is tested with real processes: every module imported by a fresh
+interpreter, and simulate, sweep, store and assess started cold (``test_cli.py``), stiffness
+(``test_cli.py``), optimize (``test_study.py``), report and a preset through the wheel's
+console script (``test_trust.py``); interrupts and parallel workers of one study too.
 
     python tests/cli_server.py          (the server: requests on stdin, one JSON line each)
 """

@@ -44,9 +44,9 @@ def test_readme_parser_finds_commands_and_drops_comments():
 @pytest.mark.parametrize("block", BLOCKS, ids=[b[0].split()[1] + f"-{i}" for i, b in enumerate(BLOCKS)])
 def test_every_readme_command_runs_as_printed(tmp_path, block):
     """Each command in its own process: a fork of the CLI server (:mod:`cli_server`), which
-    runs the console script's entry point with the printed arguments; a cold start of each
-    command is tested in test_cli.py, the installed console script by the wheel test and by
-    CI's ``catstudy report``."""
+    runs the console script's entry point with the printed arguments (the cold starts it
+    does not show are tested apart: see :mod:`cli_server`; the installed console script is
+    run by the wheel test and by CI's ``catstudy report``)."""
     for cmd in block:
         r = cli_server.run(shlex.split(cmd)[1:], tmp_path, timeout=900)
         assert r.returncode == 0, f"{cmd}\n{r.stdout[-2000:]}\n{r.stderr[-3000:]}"
