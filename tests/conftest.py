@@ -6,19 +6,28 @@ import numpy as np
 import pytest
 
 
+_SESSION_CACHE = pytest.StashKey[tuple]()
+
+
 def pytest_configure(config):
     """One machine cache of small shared data (stiffness tables) for the session, not the
     user's: set before the test workers start, so that they, the CLI server and every
     command they run share it (catstudy.framework.cache.machine_cache_folder)."""
-    if not hasattr(config, "workerinput") and "CATSTUDY_TEST_CACHE_DIR" not in os.environ:
-        os.environ["CATSTUDY_TEST_CACHE_DIR"] = os.environ["CATSTUDY_CACHE_DIR"] = tempfile.mkdtemp(
-            prefix="catstudy-test-cache-")
+    if hasattr(config, "workerinput"):
+        return
+    folder = tempfile.mkdtemp(prefix="catstudy-test-cache-")
+    config.stash[_SESSION_CACHE] = (folder, os.environ.get("CATSTUDY_CACHE_DIR"))
+    os.environ["CATSTUDY_CACHE_DIR"] = folder
 
 
 def pytest_unconfigure(config):
-    if not hasattr(config, "workerinput") and os.environ.get("CATSTUDY_TEST_CACHE_DIR"):
-        shutil.rmtree(os.environ.pop("CATSTUDY_TEST_CACHE_DIR"), ignore_errors=True)
-        os.environ.pop("CATSTUDY_CACHE_DIR", None)
+    if _SESSION_CACHE in config.stash:  # only what pytest_configure made, and the user's value back
+        folder, before = config.stash[_SESSION_CACHE]
+        shutil.rmtree(folder, ignore_errors=True)
+        if before is None:
+            os.environ.pop("CATSTUDY_CACHE_DIR", None)
+        else:
+            os.environ["CATSTUDY_CACHE_DIR"] = before
 
 
 @pytest.fixture(autouse=True, scope="session")

@@ -165,3 +165,19 @@ def test_a_new_store_on_the_same_line_reuses_the_stiffness_table(tmp_path, monke
     second = run_sweep(compose(over + [f"store.path={tmp_path / 'b'}"]))
     assert second["f_max_N"].tolist() == first["f_max_N"].tolist()
     assert list((tmp_path / "machine").rglob("stiffness_table_*")) and list((tmp_path / "a").rglob("stiffness_table_*"))
+
+
+def test_an_unusable_machine_cache_warns_once_and_the_store_goes_on(tmp_path, monkeypatch):
+    from catstudy.framework.cache import LayeredCache, machine_cache_folder
+
+    (tmp_path / "not_a_folder").write_text("x")
+    cache = LayeredCache(DirectoryCache(tmp_path / "store"), DirectoryCache(tmp_path / "not_a_folder" / "v"))
+    with pytest.warns(UserWarning, match="machine cache .* not usable"):
+        cache.put("small", {"k": np.arange(3.0)})
+    assert cache.machine is None and (tmp_path / "store" / "small").is_dir()
+    np.testing.assert_array_equal(cache.get("small")["k"], np.arange(3.0))
+    monkeypatch.setenv("CATSTUDY_CACHE_DIR", str(tmp_path / "new" / "machine"))
+    assert machine_cache_folder() == tmp_path / "new" / "machine" and not (tmp_path / "new").exists()  # creates nothing
+    monkeypatch.setenv("CATSTUDY_CACHE_DIR", "relative/dir")
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "xdg"))
+    assert machine_cache_folder() == tmp_path / "xdg" / "catstudy" / "shared"  # a relative value is ignored

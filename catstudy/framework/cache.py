@@ -23,7 +23,7 @@ any work leaves nothing behind.
 - A small in-process memo keeps the last few entries.
 
 :class:`LayeredCache` puts a store's cache in front of this machine's, which keeps the small
-entries (stiffness tables) for every store on the machine.
+entries a process computed (stiffness tables, up to 1 MB) for every store on the machine.
 
 It imports no other framework module.
 """
@@ -204,10 +204,13 @@ class MemoryCache(DirectoryCache):
 class LayeredCache:
     """A store's cache in front of this machine's (:func:`machine_cache_folder`): an entry is
     read from the store's, else from the machine's; what is stored goes into the store's,
-    and an entry of at most ``small_bytes`` (a 1-dof stiffness table: a few kB) into the
-    machine's as well, so that a new store on the same line reuses it instead of running
-    the nested Newton again. Large entries (FE bases, up to ~100 MB) stay in their store.
-    Both folders are per physics version, so nothing other code computed is reused."""
+    and an entry of at most ``small_bytes`` (a 1-dof stiffness table is a few kB, an S0
+    uplift a few bytes; FE bases are usually far larger) that this process computed goes
+    into the machine's as well, so that a new store on the same line reuses it instead of
+    running the nested Newton again. Both folders are per physics version, so nothing other
+    code computed is reused. The machine's cache is a convenience: when it cannot be read
+    or written (permissions, a full disk) one warning says so and this process goes on with
+    the store's alone."""
 
     def __init__(self, store: DirectoryCache, machine: DirectoryCache | None, small_bytes: int = 1_000_000):
         self.store, self.machine, self.small_bytes = store, machine, int(small_bytes)
@@ -218,40 +221,71 @@ class LayeredCache:
     def _small(self, arrays: dict) -> bool:
         return self.machine is not None and sum(np.asarray(a).nbytes for a in arrays.values()) <= self.small_bytes
 
+    def _machine(self, what, *args):
+        """``self.machine.<what>(*args)``, or None once the machine cache has failed here."""
+        if self.machine is None:
+            return None
+        try:
+            return getattr(self.machine, what)(*args)
+        except OSError as e:
+            warnings.warn(f"the machine cache {self.machine.folder} is not usable ({type(e).__name__}: {e}); "
+                          "going on with the store's cache only", stacklevel=3)
+            self.machine = None
+            return None
+
     def get(self, name: str) -> dict | None:
         """The arrays stored under ``name`` in either cache, or None; creates nothing."""
         arrays = self.store.get(name)
-        if arrays is None and self.machine is not None:
-            arrays = self.machine.get(name)
-        return arrays
+        return arrays if arrays is not None else self._machine("get", name)
 
     def put(self, name: str, arrays: dict) -> None:
+        """Store ``arrays`` (computed by the caller) in the store's cache, and a small entry
+        in the machine's."""
         self.store.put(name, arrays)
         if self._small(arrays):
-            self.machine.put(name, arrays)
+            self._machine("put", name, arrays)
 
     def get_or_build(self, name: str, build: Callable[[], dict]) -> dict:
+        built = []
+
         def from_machine_or_build():
-            found = self.machine.get(name) if self.machine is not None else None
-            return found if found is not None else build()
+            found = self._machine("get", name)
+            if found is None:
+                found = build()
+                built.append(True)
+            return found
 
         arrays = self.store.get_or_build(name, from_machine_or_build)
-        if self._small(arrays):
-            self.machine.put(name, arrays)  # unless it is there already
+        if built and self._small(arrays):  # only what this process computed: a store never seeds the machine
+            self._machine("put", name, arrays)
         return arrays
 
 
 def machine_cache_folder() -> Path | None:
-    """This machine's cache of small shared data, ``$CATSTUDY_CACHE_DIR`` or
-    ``$XDG_CACHE_HOME/catstudy/shared`` (``~/.cache/catstudy/shared``); None when it cannot
-    be created or written (then only the store's cache is used)."""
-    base = os.environ.get("CATSTUDY_CACHE_DIR")
-    folder = Path(base) if base else Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache") / "catstudy" / "shared"
+    """This machine's cache of small shared data: ``$CATSTUDY_CACHE_DIR``, else
+    ``$XDG_CACHE_HOME/catstudy/shared``, else ``~/.cache/catstudy/shared`` (relative values
+    are ignored, as the XDG specification says). None when there is no home folder or the
+    folder could not be made there; nothing is created here (the first entry creates it)."""
+    own = os.environ.get("CATSTUDY_CACHE_DIR")
+    xdg = os.environ.get("XDG_CACHE_HOME")
+    if own and os.path.isabs(own):
+        folder = Path(own)
+    elif xdg and os.path.isabs(xdg):
+        folder = Path(xdg) / "catstudy" / "shared"
+    else:
+        home = os.path.expanduser("~")
+        if not home or home.startswith("~") or not os.path.isabs(home) or home == "/":
+            return None
+        folder = Path(home) / ".cache" / "catstudy" / "shared"
+    probe = folder
     try:
-        folder.mkdir(parents=True, exist_ok=True)
+        while not probe.exists():
+            if probe.parent == probe:
+                return None
+            probe = probe.parent
+        return folder if probe.is_dir() and os.access(probe, os.W_OK | os.X_OK) else None
     except OSError:
         return None
-    return folder if os.access(folder, os.W_OK | os.X_OK) else None
 
 
 def _check_name(name) -> None:
