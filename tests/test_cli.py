@@ -99,8 +99,9 @@ def test_every_module_imports_silently_in_a_fresh_interpreter():
 
 
 def test_the_commands_the_fork_tests_run_also_run_from_a_cold_start(tmp_path):
-    """What no other test starts as a real process (sweep, stiffness, optimize and report
-    are): simulate, store list / verify, and assess (its one-line refusal of a 1-dof model)."""
+    """What no other test starts as a real process (stiffness, optimize and report are):
+    simulate, store list / verify on the store of a one-case sweep, and assess (its one-line
+    refusal of a 1-dof model)."""
     base = [sys.executable, "-m", "catstudy.cli"]
     quick = ["model=SSNC", "speed_kmh=200", "stiffness=smooth", "stiffness.k_max=4600", "stiffness.k_min=2000",
              "simulation.spans=3", "simulation.transient_spans=1"]
