@@ -6,6 +6,7 @@ Hydra's run directory (``hydra.run.dir=DIR``); ``store`` inspects a result store
 """
 from __future__ import annotations
 
+import gc
 import signal
 import sys
 from pathlib import Path
@@ -58,46 +59,46 @@ def _refuse(name: str, error) -> None:
     sys.exit(2)
 
 
-def _run_once(name: str, argv: list[str]) -> None:
-    """One run (no -m): compose once, run, then record the composed configuration in
+def _run_once(name: str, argv: list[str], ahead=None) -> None:
+    """One run (no -m): compose once (``ahead``: in a forked child while this process loads
+    the command, :mod:`catstudy.startup`), run, then record the composed configuration in
     ``<run dir>/.hydra/`` as Hydra would. A refused run writes nothing."""
-    from hydra.core.hydra_config import HydraConfig
-    from hydra.core.utils import setup_globals
-    from omegaconf import OmegaConf, open_dict
-
-    from .configuration import compose_config
     from .errors import ParameterError
+    from .startup import KERNEL_COMMANDS, ComposeAhead, compose_run, show, warm_numba
 
-    setup_globals()  # the ${now:...} resolver of the run directory
     overrides = hydra_argv(name, argv)
+    ahead = ahead or ComposeAhead(name, overrides, argv)
     try:
-        cfg = compose_config(overrides, job_name=name)
+        try:
+            _commands()  # the command and the physics it runs
+            if name in KERNEL_COMMANDS:
+                warm_numba()
+            run = ahead.result()
+        finally:
+            ahead.close()
+        if run is None:
+            run = compose_run(name, overrides, argv)
+        else:
+            show(run.said)
     except ParameterError as e:
         _refuse(name, e)
-    out_dir = Path(str(cfg.hydra.run.dir)).absolute()
-    with open_dict(cfg):
-        cfg.hydra.runtime.output_dir = str(out_dir)
-    HydraConfig.instance().set_config(cfg)
-    task = OmegaConf.masked_copy(cfg, [k for k in cfg if k != "hydra"])
-    try:
-        run_command(name, OmegaConf.to_container(task, resolve=True), out_dir)
     finally:
-        if out_dir.is_dir():  # the command wrote something: record how it was configured
-            _record(out_dir, task, cfg, argv)
+        # What start-up loaded (modules, numba's registries, the config) lives as long as the
+        # process: frozen, no collection scans it again (about 0.1 s of a short run).
+        gc.freeze()
+        gc.enable()
+    try:
+        run_command(name, run.task, run.out_dir)
+    finally:
+        if run.out_dir.is_dir():  # the command wrote something: record how it was configured
+            _record(run.out_dir, run.record)
 
 
-def _record(out_dir: Path, task, cfg, argv) -> None:
-    from omegaconf import OmegaConf
-
+def _record(out_dir: Path, record: dict) -> None:
     from .framework.store import atomic_write_text
 
-    subdir = cfg.hydra.get("output_subdir", ".hydra")
-    if subdir is None:  # hydra.output_subdir=null: as Hydra, record nothing
-        return
-    hydra_dir = out_dir / str(subdir)
-    atomic_write_text(OmegaConf.to_yaml(task), hydra_dir / "config.yaml")
-    atomic_write_text(OmegaConf.to_yaml(cfg.hydra), hydra_dir / "hydra.yaml")
-    atomic_write_text(OmegaConf.to_yaml(OmegaConf.create(list(argv))), hydra_dir / "overrides.yaml")
+    for rel, text in record.items():
+        atomic_write_text(text, out_dir / rel)
 
 
 def _run_multirun(name: str, argv: list[str]) -> None:
@@ -206,18 +207,25 @@ def main(argv=None) -> None:
 
         print(command_help(name))
         return
+    multirun = any(a in ("-m", "--multirun") for a in argv)
+    inspect = any(a.startswith(("--cfg", "-c", "--info", "--shell-completion", "--package", "-p", "--resolve"))
+                  for a in argv)
+    if not (multirun or inspect):
+        from .startup import ComposeAhead
+
+        gc.disable()  # until start-up is done (see _run_once)
+        ahead = ComposeAhead(name, hydra_argv(name, argv), argv)  # forked before anything heavy is imported
     from .framework.execute import limit_blas_threads, raise_terminated
 
     limit_blas_threads()
     _quiet_resource_tracker()
     signal.signal(signal.SIGTERM, raise_terminated)
-    if any(a in ("-m", "--multirun") for a in argv):
+    if multirun:
         _run_multirun(name, argv)
-    elif any(a.startswith(("--cfg", "-c", "--info", "--shell-completion", "--package", "-p", "--resolve"))
-             for a in argv):
+    elif inspect:
         _hydra_flags(name, argv)  # Hydra's own inspection flags
     else:
-        _run_once(name, argv)
+        _run_once(name, argv, ahead)
 
 
 def _hydra_flags(name: str, argv: list[str]) -> None:

@@ -3,9 +3,9 @@ from __future__ import annotations
 
 import json
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
-import pandas as pd
 
 from .catenary.smooth import SmoothStiffness
 from .framework import grid
@@ -15,6 +15,9 @@ from .framework.provenance import code_provenance
 from .framework.store import Store, atomic_write_parquet, atomic_write_text
 from .framework.sweep import context_for, identify, run_sweep, warn
 from .models import family_of, oned
+
+if TYPE_CHECKING:
+    import pandas as pd
 
 
 def _print_stiffness(summary: dict) -> None:
@@ -30,6 +33,8 @@ def _print_stiffness(summary: dict) -> None:
 def stiffness(cfg: dict, out: Path) -> dict:
     """Nonsmooth table and its Eq. 10 fit; or, for a smooth/constant stiffness given
     directly, that profile alone (no catenary computation)."""
+    import pandas as pd
+
     case = grid.base_case(cfg)
     from . import plotting
     from .claims import stiffness_summary
@@ -67,6 +72,8 @@ def stiffness(cfg: dict, out: Path) -> dict:
 
 def simulate(cfg: dict, out: Path) -> dict:
     """One case: time series, statistics (one row per pantograph) and its figures."""
+    import pandas as pd
+
     case = grid.base_case(cfg)
     case["speed_kmh"] = float(cfg["speed_kmh"])
     case["experiment"] = cfg.get("experiment_name", "default")
@@ -125,6 +132,8 @@ def _with_pantographs(df: pd.DataFrame) -> pd.DataFrame:
 
 def sweep(cfg: dict, out: Path) -> pd.DataFrame:
     df = run_sweep(cfg, out)
+    import pandas as pd  # loaded while the kernels ran (framework.execute.import_in_background)
+
     shown = _with_pantographs(df)
     with pd.option_context("display.max_rows", 60, "display.width", 160):
         print(shown[_table_columns(shown, cfg)].to_string(index=False, float_format=lambda v: f"{v:.2f}"))

@@ -116,6 +116,8 @@ LAYERS = {
     "catstudy.reports": ("catstudy.studies", "catstudy.commands", "catstudy.cli"),
     "catstudy.studies": ("catstudy.reports", "catstudy.commands", "catstudy.cli"),
     "catstudy.commands": ("catstudy.cli",),
+    "catstudy.startup": ("catstudy.models", "catstudy.framework", "catstudy.reports", "catstudy.studies",
+                         "catstudy.commands", "catstudy.cli"),
     "catstudy.plotting": ("catstudy.models", "catstudy.framework", "catstudy.reports", "catstudy.studies",
                           "catstudy.commands", "catstudy.catenary", "catstudy.dynamics"),
     "catstudy.claims": ("catstudy.models", "catstudy.framework", "catstudy.reports", "catstudy.studies",

@@ -117,11 +117,13 @@ def test_sweep_store_resume_and_determinism(tmp_path):
     df2 = run_sweep(compose(base))  # a rerun computes nothing
     assert sorted((tmp_path / "a").rglob("part-*.parquet")) == files
     pd.testing.assert_frame_equal(df1, df2)
-    # n_jobs=2 gives bit-identical values
+    # two threads give bit-identical values, and every other column equal (they share one memo of columns)
     df3 = run_sweep(compose(base[:-4] + [f"store.path={tmp_path / 'b'}", "speeds_kmh=[150,250,410]",
                                          "models=[SSNC,NSWC]", "experiment_name=unit", "parallel.n_jobs=2",
-                                         "parallel.chunk_steps=1e5"]))
+                                         "parallel.backend=threads", "parallel.chunk_steps=1e5"]))
     pd.testing.assert_frame_equal(df1[VALUE_COLUMNS + ["case_id"]], df3[VALUE_COLUMNS + ["case_id"]])
+    clock = ["started_at_utc", "finished_at_utc", "wall_time_s"]
+    pd.testing.assert_frame_equal(df1.drop(columns=clock), df3.drop(columns=clock))
     # provenance and units in the columns
     for col in ("case_id", "config_json", "catstudy_version", "git_commit", "wall_time_s", "started_at_utc",
                 "pantograph.m1_kg", "catenary.messenger.tension_N", "dt_s", "speed_kmh"):

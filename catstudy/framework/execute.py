@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import os
 import signal
+import threading
 import time
 from datetime import datetime, timezone
 
@@ -136,16 +137,17 @@ def _die_with_parent() -> None:
 
 
 def run_chunk(cases: list[dict], shared: dict, context: RunContext, record_timeseries: bool = False,
-              in_worker: bool = False, families: dict | None = None) -> list:
+              in_worker: bool = False, families: dict | None = None, memo: dict | None = None) -> list:
     """Worker entry point: (row, timeseries-or-None) per case. ``shared``: {(family name,
     shared key): data}; ``families``: the families by name, shipped with the chunk so that a
-    worker runs what the submitting process registered."""
+    worker runs what the submitting process registered; ``memo``: the columns of each config
+    section the cases share (:func:`~.grid.param_columns`; one per chunk unless given)."""
     if in_worker:
         _die_with_parent()
     if families:
         for f in families.values():
             register_family(f)
-    out, memo = [], {}  # memo: the columns of each config section the chunk's cases share
+    out, memo = [], ({} if memo is None else memo)
     for case in cases:
         family = family_of(case)
         rows, run = run_case_rows(case, shared.get((family.name, case["shared_key"])), context,
@@ -228,26 +230,38 @@ def _stop_loky_workers() -> None:
 
 
 def _sequential(chunked, shared, context, record, on_result, bar):
+    memo: dict = {}  # one for every chunk: their cases live until this returns
     for ch in chunked:
-        res = run_chunk(ch, shared, context, record)
+        res = run_chunk(ch, shared, context, record, memo=memo)
         on_result(res)
         bar(res)
 
 
 def _threads(chunked, shared, context, record, on_result, bar, n):
-    """Chunks in a thread pool: the kernels release the GIL, and nothing is pickled or
-    started. On an interrupt, pending chunks are cancelled and running ones finish."""
-    from concurrent.futures import FIRST_COMPLETED, ThreadPoolExecutor, wait
+    """Cases in a thread pool: the kernels release the GIL, and nothing is pickled or
+    started. Each finished case is queued by its thread (the main thread waits on one queue,
+    not on every pending future) and the section columns are built once for all threads.
+    On an interrupt, pending cases are cancelled and running ones finish."""
+    import queue
+    from concurrent.futures import ThreadPoolExecutor
 
+    done: queue.SimpleQueue = queue.SimpleQueue()
+    memo: dict = {}  # the chunks' cases (and so their sections' ids) live until this returns
     pool = ThreadPoolExecutor(max_workers=n, thread_name_prefix="catstudy")
     try:  # one case per task: nothing to amortise in a thread, and the last tasks end together
-        pending = {pool.submit(run_chunk, [case], shared, context, record) for ch in chunked for case in ch}
-        while pending:
-            done, pending = wait(pending, timeout=0.2, return_when=FIRST_COMPLETED)  # the main thread stays interruptible
-            for fut in done:
-                res = fut.result()
-                on_result(res)
-                bar(res)
+        futures = [pool.submit(run_chunk, [case], shared, context, record, memo=memo) for ch in chunked for case in ch]
+        for fut in futures:
+            fut.add_done_callback(done.put)
+        for _ in futures:
+            while True:
+                try:
+                    fut = done.get(timeout=0.2)  # the main thread stays interruptible
+                    break
+                except queue.Empty:
+                    continue
+            res = fut.result()
+            on_result(res)
+            bar(res)
     finally:
         pool.shutdown(wait=True, cancel_futures=True)
 
@@ -306,6 +320,34 @@ def execute(chunked: list[list[dict]], shared: dict, context: RunContext, parall
     finally:
         bar.close()
     return backend
+
+
+#: what a sweep needs once its cases are done: the store's Parquet writer and reader
+AFTER_RUN_MODULES = ("pandas", "pyarrow.parquet", "pyarrow.pandas_compat", "pandas.core.arrays.arrow.extension_types")
+
+
+def import_in_background(modules=AFTER_RUN_MODULES) -> threading.Thread | None:
+    """Import ``modules`` in a daemon thread, so that the half second pandas and pyarrow take
+    to load runs while the kernels run (they release the GIL) instead of after them. Nothing
+    is started when all are loaded; an import that fails here is left for the code that needs
+    it to raise."""
+    import importlib
+    import sys
+
+    missing = [m for m in modules if m not in sys.modules]
+    if not missing:
+        return None
+
+    def load():
+        for m in missing:
+            try:
+                importlib.import_module(m)
+            except Exception:  # noqa: BLE001 - the code that needs it reports it
+                continue
+
+    thread = threading.Thread(target=load, name="catstudy-preload", daemon=True)
+    thread.start()
+    return thread
 
 
 def limit_blas_threads() -> None:

@@ -19,10 +19,12 @@ import sys
 import time
 import uuid
 from pathlib import Path
-
-import pandas as pd
+from typing import TYPE_CHECKING
 
 from ..errors import ParameterError
+
+if TYPE_CHECKING:
+    import pandas as pd
 
 TMP_SUFFIX = ".tmp"
 ORPHAN_AGE_S = 3600.0  # a temporary file older than this belongs to a dead writer
@@ -96,6 +98,8 @@ class Store:
     # -- writing --------------------------------------------------------------------
     def write_cases(self, rows: list[dict]) -> list[Path]:
         """One new part file per (experiment, model) group of ``rows``."""
+        import pandas as pd
+
         if not rows:
             return []
         df = pd.DataFrame(rows)
@@ -106,6 +110,8 @@ class Store:
         return out
 
     def write_timeseries(self, case_id: str, experiment: str, model: str, columns: dict) -> Path:
+        import pandas as pd
+
         df = pd.DataFrame(columns)
         df.insert(0, "case_id", case_id)
         return atomic_write_parquet(df, _partition(self.path, "timeseries", experiment, model) / f"{case_id}.parquet")
@@ -142,6 +148,8 @@ class Store:
 
     def read_part(self, f: Path, columns=None) -> pd.DataFrame | None:
         """One part file, or None after quarantining it when it cannot be read."""
+        import pandas as pd
+
         try:
             return pd.read_parquet(f, columns=columns)
         except Exception as e:  # noqa: BLE001 - pyarrow raises several types for damaged files
@@ -162,6 +170,8 @@ class Store:
         return any((self.path / "timeseries").glob(f"experiment=*/model=*/{case_id}.parquet"))
 
     def load(self, experiment: str | None = None, model: str | None = None) -> pd.DataFrame:
+        import pandas as pd
+
         frames = [df for f in self.part_files(experiment=experiment, model=model)
                   if (df := self.read_part(f)) is not None]
         if not frames:
@@ -172,6 +182,8 @@ class Store:
 
     def summary(self) -> pd.DataFrame:
         """Experiments with their row counts, models and physics versions."""
+        import pandas as pd
+
         df = self.load()
         if df.empty:
             return pd.DataFrame(columns=["experiment", "rows", "models", "physics_versions"])
@@ -209,6 +221,8 @@ def load(path, **filters) -> pd.DataFrame:
 
 
 def load_timeseries(path, case_id: str) -> pd.DataFrame:
+    import pandas as pd
+
     files = list((Path(path) / "timeseries").glob(f"experiment=*/model=*/{case_id}.parquet"))
     if not files:
         raise KeyError(f"no time series stored for case_id={case_id} under {path}")

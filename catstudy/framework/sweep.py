@@ -7,14 +7,16 @@ import signal
 import sys
 import time
 from pathlib import Path
-
-import pandas as pd
+from typing import TYPE_CHECKING
 
 from ..models import RunContext, family_of
 from . import grid
-from .execute import Runner, SweepInterrupted, chunks, execute
+from .execute import Runner, SweepInterrupted, chunks, execute, import_in_background
 from .provenance import code_provenance
 from .store import Store, atomic_write_parquet
+
+if TYPE_CHECKING:
+    import pandas as pd
 
 
 def prepare(cfg: dict) -> list[dict]:
@@ -128,6 +130,7 @@ def run_cases(cases: list[dict], cfg: dict, out_dir: Path | None = None) -> pd.D
     chunked = chunks(todo, costs, float(par.get("chunk_steps", 5e5)), int(par.get("n_jobs", 1))) if todo else []
     interrupted = False
     previous = signal.getsignal(signal.SIGINT)
+    import_in_background()  # the store's writer, while the kernels run
     try:
         execute(chunked, runner.shared, runner.context, par, writer, record_timeseries=want_ts, cost_total=sum(costs))
     except KeyboardInterrupt:  # Ctrl-C, or SIGTERM as execute.Terminated
@@ -152,6 +155,8 @@ def with_assessment(df: pd.DataFrame, cfg: dict) -> pd.DataFrame:
     """Rows of assessed families get the EN 50367 / TSI verdicts (computed from the stored
     statistics with the configured criteria, so a change of criteria never leaves a stale
     verdict)."""
+    import pandas as pd
+
     from ..models import families
 
     assessed = {f.name for f in families() if f.assessed}
@@ -167,6 +172,8 @@ def with_assessment(df: pd.DataFrame, cfg: dict) -> pd.DataFrame:
 
 
 def _result_table(cases, store, writer, out_dir, cfg):
+    import pandas as pd
+
     ids = [c["case_id"] for c in cases]
     if store is not None:
         df = store.load(experiment=cases[0]["experiment"]) if cases else pd.DataFrame()

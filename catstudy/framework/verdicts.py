@@ -2,7 +2,10 @@
 the failing criteria with value and limit (:mod:`catstudy.assessment` applied to stored rows)."""
 from __future__ import annotations
 
-import pandas as pd
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    import pandas as pd
 
 
 def assessment_columns(df: pd.DataFrame, criteria_cfg: dict) -> pd.DataFrame:
