@@ -6,6 +6,7 @@ one), and the store-and-provenance overhead per case (goal < 5 % of compute).
 
     python benchmarks/grid.py
 """
+import os
 import tempfile
 import time
 from pathlib import Path
@@ -35,6 +36,8 @@ def main():
     t_prof = time.perf_counter() - t0
     with tempfile.TemporaryDirectory() as tmp:
         tmp = Path(tmp)
+        os.environ["CATSTUDY_CACHE_DIR"] = str(tmp / "machine")  # this run's own machine cache
+        timed_sweep(tmp / "s0", "models=[NSWC]", "speeds_kmh=[200]")  # its first store: the table is computed
         t1, df1 = timed_sweep(tmp / "s1", "parallel.n_jobs=1")
         compute = df1["wall_time_s"].sum()
         t2, df2 = timed_sweep(tmp / "s2", "parallel.n_jobs=2")  # auto: threads
@@ -49,10 +52,11 @@ def main():
             "(goal >= 80 %)")
     rec.say(f"2 cores, loky, new pool     : {t2_cold:6.2f} s wall -> efficiency {t1 / (2 * t2_cold) * 100:.1f} %")
     rec.say(f"2 cores, loky, warm pool    : {t2_warm:6.2f} s wall -> efficiency {t1 / (2 * t2_warm) * 100:.1f} %")
-    overhead = t1 - compute - t_prof
-    rec.say(f"stiffness profiles (nonsmooth table, computed once): {t_prof:.2f} s")
-    rec.say(f"store + provenance + scheduling overhead: {overhead:.2f} s = {overhead / n * 1e3:.1f} ms per case "
-          f"= {overhead / compute * 100:.1f} % of compute (goal < 5 %)")
+    overhead = t1 - compute
+    rec.say(f"stiffness profiles (nonsmooth table, computed once per machine, then read from its cache): {t_prof:.2f} s")
+    rec.say(f"store + provenance + scheduling overhead (1 core; every sweep a new store, the table read from the "
+            f"machine cache): {overhead:.2f} s = {overhead / n * 1e3:.2f} ms per case "
+            f"= {overhead / compute * 100:.1f} % of compute (goal < 5 %)")
     rec.say(f"rerun against a complete store (resume, nothing to compute): {t_resume:.2f} s")
     rec.say(f"values identical across n_jobs=1 and n_jobs=2: {bool(same)}")
 

@@ -6,7 +6,6 @@ Hydra's run directory (``hydra.run.dir=DIR``); ``store`` inspects a result store
 """
 from __future__ import annotations
 
-import gc
 import signal
 import sys
 from pathlib import Path
@@ -59,34 +58,18 @@ def _refuse(name: str, error) -> None:
     sys.exit(2)
 
 
-def _run_once(name: str, argv: list[str], ahead=None) -> None:
-    """One run (no -m): compose once (``ahead``: in a forked child while this process loads
-    the command, :mod:`catstudy.startup`), run, then record the composed configuration in
-    ``<run dir>/.hydra/`` as Hydra would. A refused run writes nothing."""
+def _run_once(name: str, argv: list[str], start=None) -> None:
+    """One run (no -m): compose once (``start``: in a forked child while this process loads
+    the command, :class:`catstudy.startup.StartUp`), run, then record the composed
+    configuration in ``<run dir>/.hydra/`` as Hydra would. A refused run writes nothing."""
     from .errors import ParameterError
-    from .startup import KERNEL_COMMANDS, ComposeAhead, compose_run, show, warm_numba
+    from .startup import StartUp
 
-    overrides = hydra_argv(name, argv)
-    ahead = ahead or ComposeAhead(name, overrides, argv)
+    start = start or StartUp(name, hydra_argv(name, argv), argv)
     try:
-        try:
-            _commands()  # the command and the physics it runs
-            if name in KERNEL_COMMANDS:
-                warm_numba()
-            run = ahead.result()
-        finally:
-            ahead.close()
-        if run is None:
-            run = compose_run(name, overrides, argv)
-        else:
-            show(run.said)
+        run = start.composed(_commands)  # the command and the physics it runs, beside the child
     except ParameterError as e:
         _refuse(name, e)
-    finally:
-        # What start-up loaded (modules, numba's registries, the config) lives as long as the
-        # process: frozen, no collection scans it again (about 0.1 s of a short run).
-        gc.freeze()
-        gc.enable()
     try:
         run_command(name, run.task, run.out_dir)
     finally:
@@ -165,10 +148,17 @@ def hydra_argv(name: str, argv: list[str]) -> list[str]:
             if a in takes_value and i + 1 < len(user):
                 i += 1
                 flags.append(user[i])
+            elif a in ("--info", "-i"):  # an optional value: given, or Hydra's default, never our next override
+                has_value = i + 1 < len(user) and user[i + 1] in INFO_CHOICES
+                flags.append(user[i + 1] if has_value else "all")
+                i += has_value
         else:
             rest.append(a)
         i += 1
     return flags + ours + rest
+
+
+INFO_CHOICES = ("all", "config", "defaults", "defaults-tree", "plugins", "searchpath")  #: Hydra's --info values
 
 
 def _quiet_resource_tracker() -> None:
@@ -185,6 +175,11 @@ def _quiet_resource_tracker() -> None:
 
 
 def main(argv=None) -> None:
+    """The ``catstudy`` command. As the process's entry point (``argv`` from ``sys.argv``) it
+    leaves what start-up loaded frozen until the process exits (a last collection over it
+    would cost 0.1 s); called with ``argv`` (in-process), it leaves the garbage collector as
+    it found it."""
+    in_process = argv is not None
     argv = list(sys.argv[1:] if argv is None else argv)
     if not argv or argv[0] in ("-h", "--help"):
         print(USAGE)
@@ -207,25 +202,27 @@ def main(argv=None) -> None:
 
         print(command_help(name))
         return
-    multirun = any(a in ("-m", "--multirun") for a in argv)
-    inspect = any(a.startswith(("--cfg", "-c", "--info", "--shell-completion", "--package", "-p", "--resolve"))
-                  for a in argv)
-    if not (multirun or inspect):
-        from .startup import ComposeAhead
-
-        gc.disable()  # until start-up is done (see _run_once)
-        ahead = ComposeAhead(name, hydra_argv(name, argv), argv)  # forked before anything heavy is imported
-    from .framework.execute import limit_blas_threads, raise_terminated
+    from .startup import StartUp, limit_blas_threads
 
     limit_blas_threads()
     _quiet_resource_tracker()
-    signal.signal(signal.SIGTERM, raise_terminated)
-    if multirun:
-        _run_multirun(name, argv)
-    elif inspect:
-        _hydra_flags(name, argv)  # Hydra's own inspection flags
-    else:
-        _run_once(name, argv, ahead)
+    multirun = any(a in ("-m", "--multirun") for a in argv)
+    inspect = any(a.startswith(("--cfg", "-c", "--info", "--shell-completion", "--package", "-p", "--resolve"))
+                  or a == "-i" for a in argv)
+    start = None if multirun or inspect else StartUp(name, hydra_argv(name, argv), argv)  # before heavy imports
+    try:
+        from .framework.execute import raise_terminated
+
+        signal.signal(signal.SIGTERM, raise_terminated)
+        if multirun:
+            _run_multirun(name, argv)
+        elif inspect:
+            _hydra_flags(name, argv)  # Hydra's own inspection flags
+        else:
+            _run_once(name, argv, start)
+    finally:
+        if start is not None:
+            start.close(unfreeze=in_process)
 
 
 def _hydra_flags(name: str, argv: list[str]) -> None:

@@ -10,6 +10,7 @@ composing to this process, so every error reads exactly as it does without the c
 """
 from __future__ import annotations
 
+import gc
 import io
 import os
 import pickle
@@ -68,34 +69,38 @@ class ComposeAhead:
     Nothing is forked but on Linux and in a process with one thread (a fork copies no other
     thread, and a lock one of them held would hang the child)."""
 
-    def __init__(self, name: str, overrides: list[str], argv: list[str]):
+    def __init__(self, name: str, overrides: list[str], argv: list[str], timeout_s: float = 120.0):
         self.pid = self.read = None
+        self.deadline = time.monotonic() + timeout_s
         if not sys.platform.startswith("linux") or threading.active_count() > 1:
             return
         read, write = os.pipe()
+        held = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT, signal.SIGTERM})
         try:
             pid = os.fork()
         except OSError:
+            signal.pthread_sigmask(signal.SIG_SETMASK, held)
             os.close(read)
             os.close(write)
             return
         if pid == 0:  # the child: compose, send, leave without running the parent's exit code
-            os.close(read)
-            _child(name, overrides, argv, write)
+            _child(name, overrides, argv, read, write, held)
+        signal.pthread_sigmask(signal.SIG_SETMASK, held)  # an interrupt held meanwhile arrives here
         os.close(write)
         self.pid, self.read = pid, read
 
-    def result(self, timeout_s: float = 60.0) -> ComposedRun | None:
+    def result(self) -> ComposedRun | None:
         """The child's composed run; raises its refusal; None when this process must compose
-        (no child, a child that failed, or one that said nothing within ``timeout_s``)."""
+        (no child, a child that failed, or one that said nothing before the deadline)."""
         if self.pid is None:
             return None
         fd, self.read = self.read, None
-        parts, deadline = [], time.monotonic() + timeout_s
+        parts, poll = [], select.poll()
+        poll.register(fd, select.POLLIN)
         try:
             while True:
-                left = deadline - time.monotonic()
-                if left <= 0 or not select.select([fd], [], [], left)[0]:
+                left = self.deadline - time.monotonic()
+                if left <= 0 or not poll.poll(left * 1e3):
                     return None  # close() stops the child
                 part = os.read(fd, 1 << 16)
                 if not part:
@@ -123,7 +128,8 @@ class ComposeAhead:
         return payload if kind == "composed" else None
 
     def close(self) -> None:
-        """Stop and reap a child whose result is not wanted (an interrupt, an error here)."""
+        """Stop and reap a child whose result is not wanted (an interrupt, an error here);
+        nothing to do after :meth:`result`."""
         if self.read is not None:
             os.close(self.read)
             self.read = None
@@ -136,11 +142,63 @@ class ComposeAhead:
             self.pid = None
 
 
-def _child(name: str, overrides: list[str], argv: list[str], fd: int) -> None:
+class StartUp:
+    """A single run's start: the garbage collector off (start-up allocates much and frees
+    little), the configuration composed ahead in a child (:class:`ComposeAhead`); then
+    :meth:`composed` loads the command beside it and collects the run, and :meth:`close`
+    undoes it. While the run runs, what start-up loaded is frozen (no collection scans it
+    again: about 0.1 s of a short run)."""
+
+    def __init__(self, name: str, overrides: list[str], argv: list[str]):
+        self.name, self.overrides, self.argv = name, overrides, argv
+        self.gc_was_enabled, self.frozen = gc.isenabled(), False
+        gc.disable()
+        self.ahead = ComposeAhead(name, overrides, argv)
+
+    def composed(self, load) -> ComposedRun:
+        """``load()`` (the command's imports) while the child composes; the composed run
+        (ParameterError when it does not compose)."""
+        try:
+            load()
+            if self.name in KERNEL_COMMANDS:
+                warm_numba()
+            run = self.ahead.result()
+            if run is None:
+                run = compose_run(self.name, self.overrides, self.argv)
+            else:
+                show(run.said)
+            return run
+        finally:
+            self.ahead.close()
+            self._started()
+
+    def _started(self) -> None:
+        if self.gc_was_enabled and not gc.isenabled():
+            gc.freeze()
+            self.frozen = True
+            gc.enable()
+
+    def close(self, unfreeze: bool = True) -> None:
+        """Stop the child; the collector as it was (``unfreeze=False``: what start-up loaded
+        stays frozen, for a process about to exit)."""
+        self.ahead.close()
+        if self.frozen and unfreeze:
+            gc.unfreeze()
+            self.frozen = False
+        if self.gc_was_enabled:
+            gc.enable()
+
+
+def _child(name: str, overrides: list[str], argv: list[str], read: int, fd: int, held) -> None:
     code = 1
     try:
+        os.close(read)
         signal.signal(signal.SIGINT, signal.SIG_DFL)  # an interrupt ends the child at once
         signal.signal(signal.SIGTERM, signal.SIG_DFL)
+        signal.pthread_sigmask(signal.SIG_SETMASK, held)
+        quiet = os.open(os.devnull, os.O_RDWR)
+        for std in (0, 1, 2):  # the caller's terminal or pipes are the parent's alone
+            os.dup2(quiet, std)
         sys.stdout, sys.stderr = io.StringIO(), io.StringIO()  # Hydra's warnings: shown by the parent
         try:
             run = compose_run(name, overrides, argv)
@@ -166,6 +224,14 @@ def show(said: tuple) -> None:
         sys.stdout.write(out)
     if err:
         sys.stderr.write(err)
+
+
+def limit_blas_threads() -> None:
+    """One BLAS / OpenMP / numba thread per process unless the user said otherwise (runs
+    are parallel over cases); set before numpy loads, and before the child composes (a
+    config may read these variables)."""
+    for var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS", "NUMBA_NUM_THREADS"):
+        os.environ.setdefault(var, "1")
 
 
 def warm_numba() -> None:

@@ -49,6 +49,12 @@ def test_the_composed_configuration_stays_available():
     assert "pantograph:" in r.stdout and "m1: 6.5" in r.stdout
 
 
+def test_hydra_info_runs_with_and_without_its_value():
+    for args in (["--info", "config", "model=NSWC"], ["--info"], ["-i", "searchpath"]):
+        r = run_cli(["sweep", *args], cwd=".")
+        assert "Config search path" in r.stdout, (args, r.stderr[-2000:])
+
+
 def test_explain_names_the_key_for_a_group_typo_without_a_cli():
     from hydra.errors import MissingConfigException
 

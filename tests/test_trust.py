@@ -275,7 +275,8 @@ def _children(pid):
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("sig,backend", [(signal.SIGINT, "loky"), (signal.SIGTERM, "loky"), (signal.SIGINT, "threads")])
+@pytest.mark.parametrize("sig,backend", [(signal.SIGINT, "loky"), (signal.SIGTERM, "loky"), (signal.SIGINT, "threads"),
+                                         (signal.SIGINT, "sequential")])  # in this thread: the kernel sees the interrupt
 def test_interrupt_saves_what_is_done_and_leaves_no_worker(tmp_path, sig, backend):
     store = tmp_path / "st"
     args = ["sweep", "model=NSWC", f"speeds_kmh=[{','.join(str(v) for v in range(60, 300, 2))}]",
@@ -290,7 +291,7 @@ def test_interrupt_saves_what_is_done_and_leaves_no_worker(tmp_path, sig, backen
     t0 = time.time()
     deadline = t0 + 120
     workers = []
-    processes = backend == "loky"  # threads: no worker process to wait for, or to leave behind
+    processes = backend == "loky"  # threads, sequential: no worker process to wait for, or to leave behind
     while time.time() < deadline and p.poll() is None and not ((workers or not processes) and _parts(store)):
         workers = workers or (_children(p.pid) if processes else [])  # workers up, rows flushed
         time.sleep(0.1)
@@ -308,6 +309,23 @@ def test_interrupt_saves_what_is_done_and_leaves_no_worker(tmp_path, sig, backen
         time.sleep(0.2)
     alive = [w for w in workers if _alive(w)]
     assert not alive, f"workers left behind: {alive}"
+
+
+def test_an_interrupt_behind_a_kernels_system_error_is_found_and_nothing_else():
+    from catstudy.framework.execute import Terminated, interrupt_behind
+
+    def chained(first):
+        try:
+            try:
+                raise first
+            except BaseException as e:
+                raise SystemError("returned a result with an exception set") from e
+        except SystemError as e:
+            return e
+
+    ctrl_c, term = KeyboardInterrupt(), Terminated("SIGTERM")
+    assert interrupt_behind(chained(ctrl_c)) is ctrl_c and interrupt_behind(chained(term)) is term
+    assert interrupt_behind(chained(ValueError("x"))) is None and interrupt_behind(SystemError("plain")) is None
 
 
 def _venv_seeing_this_environment(venv: Path) -> Path:

@@ -71,9 +71,28 @@ def run_case_rows(case: dict, shared, context: RunContext, record: bool = False,
                                  f"with {expected}: install the same catstudy on every worker")
     started = datetime.now(timezone.utc)
     t0 = time.perf_counter()
-    run = family_of(case).run(case, shared, context, record)
+    try:
+        run = family_of(case).run(case, shared, context, record)
+    except SystemError as e:
+        interrupt = interrupt_behind(e)
+        if interrupt is None:
+            raise
+        raise interrupt from None
     wall = time.perf_counter() - t0
     return [row_of(case, s, run.steps, wall, started, prov, memo) for s in run.stats], run
+
+
+def interrupt_behind(error: BaseException) -> KeyboardInterrupt | None:
+    """The Ctrl-C (or SIGTERM) that ``error`` stands for: a compiled kernel that calls back
+    into Python while an interrupt is pending returns a SystemError ("returned a result with
+    an exception set") caused by it; None for any other error."""
+    seen = set()
+    while error is not None and id(error) not in seen:
+        if isinstance(error, KeyboardInterrupt):
+            return error
+        seen.add(id(error))
+        error = error.__cause__ or error.__context__
+    return None
 
 
 class Runner:
@@ -349,7 +368,3 @@ def import_in_background(modules=AFTER_RUN_MODULES) -> threading.Thread | None:
     thread.start()
     return thread
 
-
-def limit_blas_threads() -> None:
-    for var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS", "NUMBA_NUM_THREADS"):
-        os.environ.setdefault(var, "1")

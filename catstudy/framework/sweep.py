@@ -133,6 +133,7 @@ def run_cases(cases: list[dict], cfg: dict, out_dir: Path | None = None) -> pd.D
     import_in_background()  # the store's writer, while the kernels run
     try:
         execute(chunked, runner.shared, runner.context, par, writer, record_timeseries=want_ts, cost_total=sum(costs))
+        import pandas  # noqa: F401 - the writer's, loaded meanwhile: waited for here, where Ctrl-C still counts
     except KeyboardInterrupt:  # Ctrl-C, or SIGTERM as execute.Terminated
         interrupted = True
     finally:
