@@ -131,10 +131,11 @@ def hydra_argv(name: str, argv: list[str]) -> list[str]:
     extra = [a for a in user if a.startswith("hydra.searchpath=")]  # Hydra takes one: merge the user's into ours
     user = [a for a in user if a not in extra]
     ours = [searchpath_override(*[e.split("=", 1)[1].strip("[]") for e in extra]), f"hydra.job.name={name}"]
+    # to the microsecond: runs a second apart (start-up takes less) get folders of their own
     if not _has(user, "hydra.run.dir"):
-        ours.append(f"hydra.run.dir=outputs/{name}/${{now:%Y-%m-%d_%H-%M-%S}}")
+        ours.append(f"hydra.run.dir=outputs/{name}/${{now:%Y-%m-%d_%H-%M-%S-%f}}")
     if not _has(user, "hydra.sweep.dir"):
-        ours.append(f"hydra.sweep.dir=multirun/{name}/${{now:%Y-%m-%d_%H-%M-%S}}")
+        ours.append(f"hydra.sweep.dir=multirun/{name}/${{now:%Y-%m-%d_%H-%M-%S-%f}}")
     if name == "optimize" and not (_has(user, "optimize") or _has(user, "experiment")):
         ours.append("optimize=pantograph")
     if name == "report" and not _has(user, "experiment"):

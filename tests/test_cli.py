@@ -49,6 +49,14 @@ def test_the_composed_configuration_stays_available():
     assert "pantograph:" in r.stdout and "m1: 6.5" in r.stdout
 
 
+def test_runs_started_within_one_second_get_folders_of_their_own(tmp_path):
+    args = ["stiffness", "stiffness=smooth", "stiffness.k_max=4600", "stiffness.k_min=2000"]
+    for _ in range(3):
+        run_cli(args, cwd=tmp_path)
+    runs = sorted((tmp_path / "outputs" / "stiffness").iterdir())
+    assert len(runs) == 3 and all((r / "stiffness.parquet").exists() and (r / ".hydra").is_dir() for r in runs)
+
+
 def test_hydra_info_runs_with_and_without_its_value():
     for args in (["--info", "config", "model=NSWC"], ["--info"], ["-i", "searchpath"]):
         r = run_cli(["sweep", *args], cwd=".")
