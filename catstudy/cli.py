@@ -58,14 +58,12 @@ def _refuse(name: str, error) -> None:
     sys.exit(2)
 
 
-def _run_once(name: str, argv: list[str], start=None) -> None:
-    """One run (no -m): compose once (``start``: in a forked child while this process loads
-    the command, :class:`catstudy.startup.StartUp`), run, then record the composed
+def _run_once(name: str, argv: list[str], start) -> None:
+    """One run (no -m): compose once (``start``, a :class:`catstudy.startup.StartUp`: in a
+    forked child while this process loads the command), run, then record the composed
     configuration in ``<run dir>/.hydra/`` as Hydra would. A refused run writes nothing."""
     from .errors import ParameterError
-    from .startup import StartUp
 
-    start = start or StartUp(name, hydra_argv(name, argv), argv)
     try:
         run = start.composed(_commands)  # the command and the physics it runs, beside the child
     except ParameterError as e:
