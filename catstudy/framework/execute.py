@@ -272,17 +272,23 @@ def _threads(chunked, shared, context, record, on_result, bar, n):
         for fut in futures:
             fut.add_done_callback(done.put)
         for _ in futures:
-            while True:
-                try:
-                    fut = done.get(timeout=0.2)  # the main thread stays interruptible
-                    break
-                except queue.Empty:
-                    continue
-            res = fut.result()
+            res = _next_done(done).result()
             on_result(res)
             bar(res)
     finally:
         pool.shutdown(wait=True, cancel_futures=True)
+
+
+def _next_done(done):
+    """The next finished future of ``done``, waited for in short steps: the main thread
+    stays interruptible."""
+    import queue
+
+    while True:
+        try:
+            return done.get(timeout=0.2)
+        except queue.Empty:
+            pass
 
 
 def _joblib(chunked, shared, context, record, on_result, bar, backend, n, parallel, families):
@@ -362,9 +368,8 @@ def import_in_background(modules=AFTER_RUN_MODULES) -> threading.Thread | None:
             try:
                 importlib.import_module(m)
             except Exception:  # noqa: BLE001 - the code that needs it reports it
-                continue
+                pass
 
     thread = threading.Thread(target=load, name="catstudy-preload", daemon=True)
     thread.start()
     return thread
-
