@@ -14,7 +14,7 @@ from datetime import datetime, timezone
 import numpy as np
 
 from ..errors import ParameterError
-from ..models import RunContext, family_of, register_family
+from ..models import RunContext, family_of, grid_memo, register_family
 from .grid import identity_json, param_columns
 from .provenance import code_provenance
 
@@ -103,8 +103,9 @@ class Runner:
         self.context = context or RunContext(progress=False)
         self.shared: dict = {}
 
-    def prepare(self, cases: list[dict]) -> dict:
-        """The shared data of ``cases`` (computed where missing) and the checks that need it."""
+    def prepare(self, cases: list[dict], memos: dict | None = None) -> dict:
+        """The shared data of ``cases`` (computed where missing) and the checks that need it;
+        ``memos``: {family name: its memo of the pass that validated these cases} (:func:`~.sweep.prepare`)."""
         by_family: dict = {}
         for c in cases:
             key = (family_of(c).name, c["shared_key"])
@@ -113,8 +114,13 @@ class Runner:
         for family, todo in by_family.items():
             for k, v in family.prepare_shared(todo, self.context).items():
                 self.shared[(family.name, k)] = v
+        checked: dict = {}  # one memo per family for this pass over the cases, then kept for their runs
         for c in cases:
-            family_of(c).check(c, self.shared_of(c))
+            family = family_of(c)
+            memo = checked.get(family.name)
+            if memo is None:
+                memo = checked[family.name] = grid_memo(self.context, family, new=(memos or {}).get(family.name, {}))
+            family.check_in_grid(c, self.shared_of(c), memo)
         return self.shared
 
     def shared_of(self, case: dict):

@@ -83,6 +83,15 @@ def _grid_combos(cfg: dict) -> tuple[list[str], list[tuple]]:
 
 
 def _copy(obj):
+    """A deep copy of config data, as a JSON round trip gives it (which it falls back on for
+    anything but str-keyed dicts, lists and plain scalars)."""
+    kind = type(obj)
+    if kind is dict and all(type(k) is str for k in obj):
+        return {k: _copy(v) for k, v in obj.items()}
+    if kind is list:
+        return [_copy(v) for v in obj]
+    if kind in (str, int, float, bool) or obj is None:
+        return obj
     return json.loads(json.dumps(obj))
 
 
@@ -130,12 +139,17 @@ def identity_json(case: dict, memo: dict | None = None) -> str:
     parts = []
     for k, v in sorted(identity(case).items()):
         if isinstance(v, (dict, list)):
-            text = memo.get(id(v))
-            if text is None:
-                text = memo[id(v)] = canonical_json(v)
+            key = (k, id(v))
+        elif isinstance(v, (str, int, float)) or v is None:
+            key = (k, type(v), v)  # the type too: 250 and 250.0 differ in JSON
         else:
-            text = canonical_json(v)
-        parts.append(f"{json.dumps(k)}: {text}")
+            key = None
+        text = memo.get(key) if key is not None else None
+        if text is None:
+            text = f"{json.dumps(k)}: {canonical_json(v)}"
+            if key is not None:
+                memo[key] = text
+        parts.append(text)
     return "{" + ", ".join(parts) + "}"
 
 

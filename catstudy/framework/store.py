@@ -100,11 +100,18 @@ class Store:
         """One new part file per (experiment, model) group of ``rows``."""
         import pandas as pd
 
-        if not rows:
-            return []
-        df = pd.DataFrame(rows)
+        return self.write_frame(pd.DataFrame(rows)) if rows else []
+
+    def write_frame(self, df: pd.DataFrame) -> list[Path]:
+        """:meth:`write_cases` of rows already in a DataFrame."""
         out = []
-        for (exp, model), g in df.groupby(["experiment", "model"], sort=True):
+        if df.empty:
+            return out
+        if df["experiment"].nunique() == 1 and df["model"].nunique() == 1:  # the usual case: no copy
+            groups = [((df["experiment"].iat[0], df["model"].iat[0]), df)]
+        else:
+            groups = df.groupby(["experiment", "model"], sort=True)
+        for (exp, model), g in groups:
             name = f"part-{uuid.uuid4().hex}.parquet"
             out.append(atomic_write_parquet(g.reset_index(drop=True), _partition(self.path, "cases", exp, model) / name))
         return out
@@ -176,9 +183,7 @@ class Store:
                   if (df := self.read_part(f)) is not None]
         if not frames:
             return pd.DataFrame()
-        df = pd.concat(frames, ignore_index=True)
-        key = ["experiment", "case_id"] + (["pantograph_index"] if "pantograph_index" in df else [])
-        return df.drop_duplicates(key).reset_index(drop=True)
+        return one_row_each(pd.concat(frames, ignore_index=True))
 
     def summary(self) -> pd.DataFrame:
         """Experiments with their row counts, models and physics versions."""
@@ -203,6 +208,12 @@ class Store:
                 if self.read_part(f) is None and not f.exists():
                     bad.append(f)
         return n, bad
+
+
+def one_row_each(df: pd.DataFrame) -> pd.DataFrame:
+    """The first row of each (experiment, case, pantograph) of a concatenation of parts."""
+    key = ["experiment", "case_id"] + (["pantograph_index"] if "pantograph_index" in df else [])
+    return df.drop_duplicates(key).reset_index(drop=True)
 
 
 def load(path, **filters) -> pd.DataFrame:

@@ -19,8 +19,13 @@ if TYPE_CHECKING:
     import pandas as pd
 
 
-def prepare(cfg: dict) -> list[dict]:
-    """Expanded, validated cases with their ids; raises ParameterError before any work."""
+FAMILY_MEMO = "family memo"  #: the key (with the family's name) of a family's part of the memo of identify
+
+
+def prepare(cfg: dict, memos: dict | None = None) -> list[dict]:
+    """Expanded, validated cases with their ids; raises ParameterError before any work.
+    ``memos``: given a dict, gets each family's memo of the validation ({family name: memo},
+    for :func:`run_cases` of these cases)."""
     seen, out, memo = set(), [], {}
     for c in grid.expand(cfg):
         c["experiment"] = cfg.get("experiment_name", "default")
@@ -28,16 +33,22 @@ def prepare(cfg: dict) -> list[dict]:
         if c["case_id"] not in seen:
             seen.add(c["case_id"])
             out.append(c)
+    if memos is not None:
+        memos.update({k[1]: v for k, v in memo.items() if isinstance(k, tuple) and k[0] == FAMILY_MEMO})
     return out
 
 
 def identify(case: dict, memo: dict | None = None) -> None:
     """Validate one case (ParameterError before any work) and give it its id and the key
-    of the data it shares with other cases (``memo``: see :func:`grid.identity_json`)."""
+    of the data it shares with other cases. ``memo``: kept by the caller for one pass over
+    the cases of one expansion of a grid, while they live (:func:`grid.identity_json`; each
+    family keeps its own part, :meth:`~catstudy.models.ModelFamily.validate_in_grid`)."""
     family = family_of(case)
-    family.validate(case)
+    memo = {} if memo is None else memo
+    mine = memo.setdefault((FAMILY_MEMO, family.name), {})
+    family.validate_in_grid(case, mine)
     case["case_id"] = grid.case_id(case, memo)
-    case["shared_key"] = family.shared_key(case)
+    case["shared_key"] = family.shared_key_in_grid(case, mine)
 
 
 def context_for(store: "Store | None", progress: bool = True) -> RunContext:
@@ -70,17 +81,19 @@ def _todo(cases, store, want_ts):
 
 
 class _Writer:
-    """Collects finished rows and writes them at least every ``flush_s`` seconds."""
+    """Collects finished rows and writes them at least every ``flush_s`` seconds; keeps
+    what it wrote (``frames``, the case ids in ``written``) for the result table."""
 
     def __init__(self, store: Store | None, want_ts: bool, flush_s: float):
         self.store, self.want_ts, self.flush_s = store, want_ts, flush_s
-        self.pending, self.memory, self.saved = [], [], 0
+        self.pending, self.memory, self.frames, self.written, self.saved = [], [], [], set(), 0
         self.last = time.monotonic()
 
     def __call__(self, results):
         rows = [r for r, _ in results]
         if self.store is None:
             self.memory.extend(rows)
+            self.written.update(r["case_id"] for r in rows)
             self.saved += len(rows)
             return
         if self.want_ts:
@@ -93,20 +106,43 @@ class _Writer:
 
     def flush(self):
         if self.store is not None and self.pending:
-            self.store.write_cases(self.pending)
+            import pandas as pd
+
+            df = pd.DataFrame(self.pending)
+            self.store.write_frame(df)
+            self.frames.append(df)
+            self.written.update(df["case_id"])
             self.saved += len(self.pending)
             self.pending.clear()
         self.last = time.monotonic()
 
+    def rows(self, case_ids: list[str]) -> pd.DataFrame | None:
+        """The rows of ``case_ids`` as the store would give them back, if this writer wrote
+        every one of them (None: read the store)."""
+        import pandas as pd
+
+        from .store import one_row_each
+
+        wanted = set(case_ids)
+        if self.store is None:
+            df = pd.DataFrame(self.memory)
+        elif self.frames and self.written.issuperset(wanted):
+            df = one_row_each(pd.concat(self.frames, ignore_index=True) if len(self.frames) > 1 else self.frames[0])
+        else:
+            return None
+        return df if self.written == wanted or not len(df) else df[df["case_id"].isin(wanted)]
+
 
 def run_sweep(cfg: dict, out_dir: Path | None = None) -> pd.DataFrame:
     """Run (or resume) a sweep; returns one row per case of this sweep."""
-    return run_cases(prepare(cfg), cfg, out_dir)
+    memos: dict = {}
+    return run_cases(prepare(cfg, memos), cfg, out_dir, memos)
 
 
-def run_cases(cases: list[dict], cfg: dict, out_dir: Path | None = None) -> pd.DataFrame:
+def run_cases(cases: list[dict], cfg: dict, out_dir: Path | None = None, memos: dict | None = None) -> pd.DataFrame:
     """Run (or resume) validated cases (:func:`prepare`, :func:`identify`) with the store,
-    parallel and assessment settings of ``cfg``; one row per case (per pantograph)."""
+    parallel and assessment settings of ``cfg``; one row per case (per pantograph).
+    ``memos``: the families' memos of their validation (:func:`prepare`)."""
     store_cfg = cfg.get("store", {})
     want_ts = bool(store_cfg.get("timeseries", False))
     store = Store(store_cfg.get("path", "results")) if store_cfg.get("write", True) else None
@@ -122,7 +158,7 @@ def run_cases(cases: list[dict], cfg: dict, out_dir: Path | None = None) -> pd.D
             c["figure_dir"] = str(Path(out_dir) / "figures")
     par = cfg.get("parallel", {})
     runner = Runner(context_for(store, bool(par.get("progress", True))))
-    runner.prepare(todo)  # shared data once, then every check that needs it: nothing written yet
+    runner.prepare(todo, memos)  # shared data once, then every check that needs it: nothing written yet
     warn(cases)
     runner.warm_up(todo)  # every check passed: kernels, modal bases, caches
     writer = _Writer(store, want_ts, float(store_cfg.get("flush_seconds", 5.0)))
@@ -176,11 +212,10 @@ def _result_table(cases, store, writer, out_dir, cfg):
     import pandas as pd
 
     ids = [c["case_id"] for c in cases]
-    if store is not None:
+    df = writer.rows(ids)  # a sweep that ran every case itself need not read them back
+    if df is None:
         df = store.load(experiment=cases[0]["experiment"]) if cases else pd.DataFrame()
-    else:
-        df = pd.DataFrame(writer.memory)
-    df = df[df["case_id"].isin(ids)] if len(df) else df
+        df = df[df["case_id"].isin(ids)] if len(df) else df
     if len(df):
         df = with_assessment(df, cfg)
         order = ["model", "speed_kmh", "config_json"] + (["pantograph_index"] if "pantograph_index" in df else [])

@@ -11,7 +11,7 @@ from __future__ import annotations
 import json
 
 from ..errors import ParameterError
-from .base import CASE_KEYS, CONTACT_CODE, CONTACT_OF_CODE, CaseRun, ModelFamily, RunContext, contact_name
+from .base import CASE_KEYS, CONTACT_CODE, CONTACT_OF_CODE, CaseRun, ModelFamily, RunContext, contact_name, grid_memo
 
 _BY_STIFFNESS: dict = {}
 
@@ -86,4 +86,4 @@ def _builtin() -> None:
 _builtin()
 
 __all__ = ["CASE_KEYS", "CONTACT_CODE", "CaseRun", "ModelFamily", "RunContext", "apply_model", "contact_name",
-           "families", "family_of", "model_choices", "model_label", "register_family"]
+           "families", "family_of", "grid_memo", "model_choices", "model_label", "register_family"]

@@ -21,6 +21,14 @@ framework calls them for a sweep:
 6. :meth:`cost` of each case (integration steps, for load balancing);
 7. :meth:`run` a case -> :class:`CaseRun` (one statistics dict per pantograph); :meth:`draw`
    its figures; :meth:`describe` a row in one line.
+
+Over a grid the framework calls :meth:`validate`, :meth:`shared_key` and :meth:`check`
+through their ``*_in_grid`` forms, which add a ``memo``: a dict of the family's own that lives
+for one pass over a grid's cases. Those cases share every config section a grid point does
+not change (one object, never mutated meanwhile), so a family may build what depends on a
+section once per pass instead of once per case; by default the forms call the plain methods.
+The memo of the checks (:func:`grid_memo`) is then kept in the run's context, so that
+:meth:`run`, in the process that checked the cases, may take what the checks built.
 """
 from __future__ import annotations
 
@@ -81,6 +89,10 @@ class ModelFamily:
             raise ParameterError("contact.name", case["contact"]["name"],
                                  f"the {self.name} model takes contact={'|'.join(self.contacts)}")
 
+    def validate_in_grid(self, case: dict, memo: dict) -> None:
+        """:meth:`validate` of one case of a grid (``memo``: see the module docstring)."""
+        self.validate(case)
+
     def identity_keys(self, case: dict) -> tuple:
         """The config sections that define the case's result."""
         return CASE_KEYS
@@ -89,6 +101,10 @@ class ModelFamily:
         """Key of the data the case shares with others (None: nothing shared)."""
         return None
 
+    def shared_key_in_grid(self, case: dict, memo: dict) -> str | None:
+        """:meth:`shared_key` of one case of a grid (``memo``: see the module docstring)."""
+        return self.shared_key(case)
+
     def prepare_shared(self, cases: list[dict], context: RunContext) -> dict:
         """{shared_key: data} for the cases (each key once); runs in the submitting process
         before the checks: it may read ``context.cache`` but must not write anything."""
@@ -96,6 +112,10 @@ class ModelFamily:
 
     def check(self, case: dict, shared) -> None:
         """Checks that need the shared data (raises ParameterError)."""
+
+    def check_in_grid(self, case: dict, shared, memo: dict) -> None:
+        """:meth:`check` of one case of a grid (``memo``: see the module docstring)."""
+        self.check(case, shared)
 
     def design_check(self, case: dict, criteria: dict | None) -> None:
         """The line's design rules (``criteria``: the ``assessment`` config, e.g. V <= 0.7 c)
@@ -142,6 +162,16 @@ class ModelFamily:
     def columns(self, case: dict) -> set:
         """The statistics columns of the family's rows for this case."""
         return set()
+
+
+def grid_memo(context: RunContext, family: ModelFamily, new: dict | None = None) -> dict:
+    """``family``'s memo of the grid last checked in this process (see the module docstring),
+    kept in ``context.memo``; ``new``: the memo for the next pass of checks (a new dict, or the
+    one its validation filled)."""
+    key = ("grid memo", family.name)
+    if new is not None or key not in context.memo:
+        context.memo[key] = {} if new is None else new
+    return context.memo[key]
 
 
 def contact_name(case: dict) -> str:

@@ -8,7 +8,9 @@ a sweep share (each catenary's table computed once, in the submitting process).
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
+import operator
 from typing import Any
 
 import numpy as np
@@ -24,52 +26,115 @@ from ..dynamics.simulate import SimulationSettings, System, rk4_dt_limit, step_c
 from ..errors import ParameterError
 from ..hashing import digest
 from ..validation import check_keys
-from .base import CaseRun, ModelFamily
+from .base import CaseRun, ModelFamily, grid_memo
 
 STIFFNESS_CODE = {"smooth": "SS", "nonsmooth": "NS", "constant": "CS"}
 V_C_LIMIT = 0.7  # EN 50119: V <= 0.7 c
 
 
-def catenary_params(case: dict):
-    cat = {k: v for k, v in case["catenary"].items() if k not in ("provenance", "dynamics")}
-    return catenary_from_dict(cat, name=cat.get("name", "catenary")).validate()
+AERO_KEYS = frozenset(aero_keys())
 
 
-def _fields(cls) -> set:
-    return {f.name for f in dataclasses.fields(cls)}
+def once(memo: dict | None, key: tuple, sections: tuple, build):
+    """``build()``, once per grid for what depends on the config ``sections`` (objects) and
+    ``key`` alone. ``memo``: the family's dict for one pass over a grid's cases, which share
+    their unchanged sections (:mod:`catstudy.models.base`), or a run's :class:`Taken` view of
+    it; None builds every time. The sections are kept with the result, so an entry is found
+    only for those very objects; a build that raises keeps nothing (every case it concerns is
+    refused on its own)."""
+    if memo is None:
+        return build()
+    k = (*key, *map(id, sections))
+    hit = memo.get(k)
+    if hit is not None and all(map(operator.is_, hit[0], sections)):
+        return hit[1]
+    value = build()
+    memo[k] = (sections, value)
+    return value
 
 
-def pantograph_params(case: dict) -> PantographParams:
+def catenary_params(case: dict, memo: dict | None = None):
+    def build():
+        cat = {k: v for k, v in case["catenary"].items() if k not in ("provenance", "dynamics")}
+        return catenary_from_dict(cat, name=cat.get("name", "catenary")).validate()
+
+    return once(memo, ("catenary",), (case["catenary"],), build)
+
+
+@functools.cache
+def _fields(cls) -> frozenset:
+    return frozenset(f.name for f in dataclasses.fields(cls))
+
+
+@functools.cache
+def _pantograph_keys() -> frozenset:
+    return _fields(PantographParams) | AERO_KEYS
+
+
+def pantograph_params(case: dict, memo: dict | None = None) -> PantographParams:
     """The 2-dof pantograph at the case's speed: the aerodynamic uplift a V^2 + b V + c of the
-    head and of the frame adds to F1 and F2."""
+    head and of the frame adds to F1 and F2 (``memo``: see :func:`once`)."""
+    return once(memo, _pantograph_key(case), (case["pantograph"],), lambda: _pantograph(case))
+
+
+def _pantograph_key(case: dict) -> tuple:
+    return ("pantograph", case.get("speed_kmh", 0.0))
+
+
+class Taken:
+    """A run's view of the memo of its grid's checks: it finds what they built and adds
+    nothing (a long study runs cases that were never checked in a pass), and it takes the
+    case's pantograph out (a grid's pantographs are mostly one per case, each used once)."""
+
+    def __init__(self, memo: dict):
+        self.memo = memo
+
+    def get(self, key):
+        return self.memo.get(key)
+
+    def __setitem__(self, key, value):
+        pass
+
+    def forget_pantograph(self, case: dict) -> None:
+        self.memo.pop((*_pantograph_key(case), id(case["pantograph"])), None)
+
+
+def _pantograph(case: dict) -> PantographParams:
     p = {k: v for k, v in case["pantograph"].items() if k != "provenance" and v is not None}
     aero = aero_from_dict(p)
-    for k in aero_keys():
-        p.pop(k, None)
+    for k in AERO_KEYS.intersection(p):
+        del p[k]
     if "masses" in p:
         raise ParameterError("pantograph.masses", p["masses"], "the 1-dof stiffness models take the 2-dof "
                              "pantograph (m1 c1 k1 m2 c2 k2 F2); a mass chain needs model=FE")
-    check_keys("pantograph", p, _fields(PantographParams) | set(aero_keys()))
+    check_keys("pantograph", p, _pantograph_keys())
     V = float(case.get("speed_kmh", 0.0))
     p["F1"] = float(p.get("F1", 0.0)) + aero["head"].force(V)
     p["F2"] = float(p["F2"]) + aero["frame"].force(V) if "F2" in p else None
     return PantographParams(**p).validate()
 
 
-def catenary_dynamics(case: dict) -> CatenaryDynamics:
-    d = case["catenary"].get("dynamics", {})
-    check_keys("catenary.dynamics", d, _fields(CatenaryDynamics))
-    return CatenaryDynamics(**d).validate()
+def catenary_dynamics(case: dict, memo: dict | None = None) -> CatenaryDynamics:
+    def build():
+        d = case["catenary"].get("dynamics", {})
+        check_keys("catenary.dynamics", d, _fields(CatenaryDynamics))
+        return CatenaryDynamics(**d).validate()
+
+    return once(memo, ("catenary.dynamics",), (case["catenary"],), build)
 
 
-def contact(case: dict):
+def contact(case: dict, memo: dict | None = None):
     """The contact model object; only the parameters its class declares are passed."""
-    c = case["contact"]
-    name = c["name"]
-    if name not in contact_models.MODELS:
-        raise ParameterError("contact.name", name, f"unknown contact model; choose one of {sorted(contact_models.MODELS)}")
-    declared = _fields(contact_models.MODELS[name]) - {"name", "code", "unilateral"}
-    return contact_models.contact_model(name, **{k: v for k, v in c.items() if k in declared})
+    def build():
+        c = case["contact"]
+        name = c["name"]
+        if name not in contact_models.MODELS:
+            raise ParameterError("contact.name", name,
+                                 f"unknown contact model; choose one of {sorted(contact_models.MODELS)}")
+        declared = _fields(contact_models.MODELS[name]) - {"name", "code", "unilateral"}
+        return contact_models.contact_model(name, **{k: v for k, v in c.items() if k in declared})
+
+    return once(memo, ("contact",), (case["contact"],), build)
 
 
 def needs_catenary(stiffness: dict) -> bool:
@@ -151,44 +216,49 @@ def stiffness_profile(case: dict, table=None) -> tuple[StiffnessProfile, Any]:
     return StiffnessProfile.from_function(smooth, span, label="smooth"), table
 
 
-def system(case: dict, profile: StiffnessProfile) -> System:
-    return System(pantograph_params(case), profile, contact(case), catenary_dynamics(case)).validate()
+def system(case: dict, profile: StiffnessProfile, memo: dict | None = None) -> System:
+    """The case's System (``memo``: see :func:`once`)."""
+    return System(pantograph_params(case, memo), profile, contact(case, memo), catenary_dynamics(case, memo)).validate()
 
 
-def settings(case: dict, record: bool = False) -> SimulationSettings:
-    sim = case["simulation"]
-    return SimulationSettings(speed_kmh=float(case["speed_kmh"]), spans=sim["spans"],
-                              transient_spans=sim["transient_spans"], dt=float(case["solver"]["dt"]),
-                              record=record, lowpass_hz=sim.get("lowpass_hz")).validate()
+def settings(case: dict, record: bool = False, memo: dict | None = None) -> SimulationSettings:
+    def build():
+        sim = case["simulation"]
+        return SimulationSettings(speed_kmh=float(case["speed_kmh"]), spans=sim["spans"],
+                                  transient_spans=sim["transient_spans"], dt=float(case["solver"]["dt"]),
+                                  record=record, lowpass_hz=sim.get("lowpass_hz")).validate()
+
+    return once(memo, ("settings", case["speed_kmh"], record), (case["simulation"], case["solver"]), build)
 
 
-def validate_case(case: dict) -> None:
-    """Every value check of a 1-dof case that needs no computation (raises ParameterError)."""
+def validate_case(case: dict, memo: dict | None = None) -> None:
+    """Every value check of a 1-dof case that needs no computation (raises ParameterError);
+    ``memo``: see :func:`once`."""
     st = case["stiffness"]
     if st["name"] not in STIFFNESS_CODE:
         raise ParameterError("stiffness.name", st["name"], f"must be one of {sorted(STIFFNESS_CODE)}")
     if needs_catenary(st):
-        catenary_params(case)
+        catenary_params(case, memo)
     else:
         s = case["catenary"]["span"]
         if not (isinstance(s, (int, float)) and s > 0):
             raise ParameterError("catenary.span", s, "must be a positive number")
-    pantograph_params(case)
-    catenary_dynamics(case)
-    contact(case)
-    settings(case)
+    pantograph_params(case, memo)
+    catenary_dynamics(case, memo)
+    contact(case, memo)
+    settings(case, memo=memo)
     if needs_catenary(st):
         load = st.get("load", 100.0)
         if not (isinstance(load, (int, float)) and np.isfinite(load) and load != 0):
             raise ParameterError("stiffness.load", load, "must be a non-zero force [N]")
 
 
-def check_runnable(case: dict, profile: StiffnessProfile) -> None:
+def check_runnable(case: dict, profile: StiffnessProfile, memo: dict | None = None) -> None:
     """The checks that need the stiffness profile (RK4 stability of the case's dt), made for
-    every case of a grid before the first one runs."""
+    every case of a grid before the first one runs (``memo``: see :func:`once`)."""
     if case["solver"]["name"] != "rk4":
         return
-    dt_max = rk4_dt_limit(system(case, profile))
+    dt_max = rk4_dt_limit(system(case, profile, memo))
     dt = float(case["solver"]["dt"])
     if dt > dt_max:
         raise ParameterError("solver.dt", dt, f"exceeds the RK4 stability limit {dt_max:.3e} s of the case "
@@ -252,17 +322,16 @@ def profile_from_arrays(entry) -> StiffnessProfile:
     return StiffnessProfile(np.asarray(x), np.asarray(k), period, label)
 
 
-def _run_rk4(case, profile, record):
+def _run_rk4(system_, settings_, case):
     from ..dynamics.simulate import simulate
 
-    return simulate(system(case, profile), settings(case, record=record))
+    return simulate(system_, settings_)
 
 
-def _run_reference(case, profile, record):
+def _run_reference(system_, settings_, case):
     from ..dynamics.reference import simulate_reference
 
-    return simulate_reference(system(case, profile), settings(case, record=record),
-                              rtol=case["solver"]["rtol"], atol=case["solver"]["atol"])
+    return simulate_reference(system_, settings_, rtol=case["solver"]["rtol"], atol=case["solver"]["atol"])
 
 
 class OneDofFamily(ModelFamily):
@@ -277,22 +346,28 @@ class OneDofFamily(ModelFamily):
     runners = {"rk4": _run_rk4, "reference": _run_reference}
 
     def validate(self, case):
+        self.validate_in_grid(case, None)
+
+    def validate_in_grid(self, case, memo):
         if case["solver"]["name"] == "newmark":
             raise ParameterError("solver.name", "newmark", "Newmark integrates the FE model (model=FE) only")
         super().validate(case)
-        validate_case(case)
+        validate_case(case, memo)
         one_pantograph(case)
         no_fe_only_keys(case)
 
     def shared_key(self, case):
         return profile_key(case)
 
+    def shared_key_in_grid(self, case, memo):
+        return once(memo, ("profile_key",), (case["stiffness"], case["catenary"]), lambda: profile_key(case))
+
     def prepare_shared(self, cases, context):
         """Stiffness profiles as plain arrays; each catenary's nonsmooth table computed once
         (and shared by its smooth fit)."""
-        tables, profiles = {}, {}
+        tables, profiles, memo = {}, {}, {}
         for c in cases:
-            key = profile_key(c)
+            key = self.shared_key_in_grid(c, memo)
             if key in profiles:
                 continue
             table = None
@@ -318,6 +393,9 @@ class OneDofFamily(ModelFamily):
     def check(self, case, shared):
         check_runnable(case, profile_from_arrays(shared))
 
+    def check_in_grid(self, case, shared, memo):
+        check_runnable(case, once(memo, ("profile",), (shared,), lambda: profile_from_arrays(shared)), memo)
+
     def warnings(self, cases):
         fast = [c for c in cases if c["speed_kmh"] > V_C_LIMIT * wave_speed_kmh(c)]
         if not fast:
@@ -328,7 +406,8 @@ class OneDofFamily(ModelFamily):
                 "represent that regime"]
 
     def label_columns(self, case):
-        return {**super().label_columns(case), "contact_unilateral": bool(getattr(contact(case), "unilateral", True))}
+        model = contact_models.MODELS[case["contact"]["name"]]  # a class constant: no model to build per row
+        return {**super().label_columns(case), "contact_unilateral": bool(getattr(model, "unilateral", True))}
 
     def warm_up(self, cases, context):
         """Save the tables prepare_shared computed; one tiny run per contact model of
@@ -338,15 +417,15 @@ class OneDofFamily(ModelFamily):
         for name, arrays in context.memo.pop("tables_to_save", {}).items():
             if context.cache is not None:
                 context.cache.put(name, arrays)
-        done = set()
+        done, memo = set(), grid_memo(context, self)
         for c in cases:
-            model = contact(c)
-            key = (model.name, catenary_dynamics(c).kind)
+            model = contact(c, memo)
+            key = (model.name, catenary_dynamics(c, memo).kind)
             if key in done or c["solver"]["name"] != "rk4":
                 continue
             done.add(key)
             s = System(PantographParams(6.5, 120, 39000, 8.5, 30, 0, 54), StiffnessProfile.constant(3000.0, 50.0),
-                       model, catenary_dynamics(c))
+                       model, catenary_dynamics(c, memo))
             simulate(s, SimulationSettings(400.0, spans=1, transient_spans=0, dt=1e-4))
 
     def cost(self, case):
@@ -359,7 +438,10 @@ class OneDofFamily(ModelFamily):
             if len(context.memo) > 64:
                 context.memo.clear()
             profile = context.memo[key] = (shared, profile_from_arrays(shared))
-        res = self.runners[case["solver"]["name"]](case, profile[1], record)
+        taken = Taken(grid_memo(context, self))  # what the checks built, in this process
+        system_ = system(case, profile[1], taken)
+        taken.forget_pantograph(case)
+        res = self.runners[case["solver"]["name"]](system_, settings(case, record, taken), case)
         stats = {**res.stats, **wave_speed_columns(case)}
         return CaseRun([stats], int(res.steps), res.timeseries() if record else None, res)
 

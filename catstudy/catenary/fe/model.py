@@ -328,8 +328,9 @@ def _stitch_matrices(x, layout: StitchLayout, p, n):
 
 def _solve_constrained(K, f, fixed, values):
     """Solve K u = f with u[fixed] = values; returns u and the reactions K u - f at ``fixed``.
-    The free dofs keep the node-by-node order, in which K is banded: no fill-reducing
-    permutation is needed (natural order)."""
+    The free dofs keep their global order (no fill-reducing permutation): node by node, in
+    which K is banded; a stitched line numbers its stitch-wire dofs after every node, so its
+    factor has fill outside the band (the solution is exact all the same, only slower)."""
     n = K.shape[0]
     u = np.zeros(n)
     u[fixed] = values

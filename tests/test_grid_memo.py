@@ -1,0 +1,126 @@
+"""A grid validated, checked and run in one pass: what depends on a config section alone is
+built once per grid (models/oned.py ``once``), each case's pantograph once for its validation,
+its check and its run; nothing is served for another object, nothing outlives its use, and
+every number is the one a case built on its own gives."""
+import json
+import math
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from catstudy.dynamics.simulate import simulate
+from catstudy.framework import grid
+from catstudy.framework.execute import Runner
+from catstudy.framework.sweep import prepare, run_sweep
+from catstudy.hashing import canonical_json
+from catstudy.models import family_of, grid_memo, oned
+from conftest import compose
+
+QUICK = ["simulation.spans=4", "simulation.transient_spans=2", "parallel.progress=false"]
+VALUES = ["f_max_N", "f_min_N", "f_mean_N", "f_std_N", "f_p2p_N", "loss_fraction", "n_losses"]
+
+
+def _grid_cfg(store, *extra):
+    return compose(QUICK + [f"store.path={store}", "speeds_kmh=[200,280]", "models=[NSWC,SSWC]",
+                            "+grid.pantograph.m1=[6.0,6.5,7.0]", "experiment_name=memo", *extra])
+
+
+def test_an_entry_is_served_only_for_the_very_section_objects():
+    section, other = {"m1": 6.5}, {"m1": 6.5}
+    memo = {}
+    assert oned.once(memo, ("k",), (section,), lambda: "built") == "built"
+    assert oned.once(memo, ("k",), (section,), lambda: "again") == "built"  # the same object: found
+    assert oned.once(memo, ("k",), (other,), lambda: "other") == "other"  # an equal one is not the same
+    # an entry left under another object's id (as after that id was reused) is never served
+    memo[("k", id(other))] = (({"m1": 9.9},), "stale")
+    assert oned.once(memo, ("k",), (other,), lambda: "fresh") == "fresh"
+    assert oned.once(None, ("k",), (section,), lambda: "no memo") == "no memo"
+
+
+def test_a_build_that_raises_keeps_nothing():
+    memo, section = {}, {}
+
+    def bad():
+        raise ValueError("refused")
+
+    for _ in range(2):  # every case it concerns is refused on its own
+        with pytest.raises(ValueError):
+            oned.once(memo, ("k",), (section,), bad)
+    assert memo == {}
+
+
+@pytest.mark.parametrize("backend", ["sequential", "threads"])
+def test_each_pantograph_is_built_once_and_the_numbers_are_a_lone_case_s(tmp_path, monkeypatch, backend):
+    built = {"pantograph": 0, "contact": 0}
+    pantograph, contact_model = oned._pantograph, oned.contact_models.contact_model
+
+    def count(name, f):
+        def counted(*a, **k):
+            built[name] += 1
+            return f(*a, **k)
+        return counted
+
+    monkeypatch.setattr(oned, "_pantograph", count("pantograph", pantograph))
+    monkeypatch.setattr(oned.contact_models, "contact_model", count("contact", contact_model))
+    cfg = _grid_cfg(tmp_path / "s", f"parallel.backend={backend}", "parallel.n_jobs=2", "parallel.chunk_steps=1e4")
+    df = run_sweep(cfg)
+    assert len(df) == 12
+    # 2 models x 3 pantographs x 2 speeds: each (model, pantograph, speed) has its own pantograph
+    # object, built for its validation and found again by its check and its run
+    assert built["pantograph"] == 12
+    assert built["contact"] == 2  # one contact section per model
+    monkeypatch.undo()
+    runner = Runner()
+    for case in prepare(cfg):  # each case on its own, every object built afresh, no memo
+        runner.prepare([case])
+        profile = oned.profile_from_arrays(runner.shared_of(case))
+        alone = simulate(oned.system(case, profile), oned.settings(case)).stats
+        row = df[df["case_id"] == case["case_id"]].iloc[0]
+        for col in VALUES:
+            assert row[col] == alone[col], (case["model"], case["speed_kmh"], col)
+
+
+def test_runs_of_cases_never_checked_in_a_pass_add_nothing_to_the_memo(tmp_path):
+    cfg = _grid_cfg(tmp_path / "s", "models=[NSWC]", "speeds_kmh=[250]")
+    runner = Runner()
+    runner.prepare(prepare(cfg))
+    memo = grid_memo(runner.context, family_of(prepare(cfg)[0]))
+    size = len(memo)
+    for m1 in (5.5, 6.25, 7.5, 8.0):  # an optimiser's trials: new cases, run by the same runner
+        (case,) = prepare(compose(QUICK + [f"store.path={tmp_path / 's'}", "speeds_kmh=[250]", "model=NSWC",
+                                           f"pantograph.m1={m1}"]))
+        rows, _ = runner.run(case)
+        fresh, _ = Runner().run(case)
+        assert rows[0]["f_max_N"] == fresh[0]["f_max_N"]
+    assert len(memo) <= size  # a run takes what its checks built and leaves nothing behind
+
+
+def test_the_identity_of_cases_sharing_a_memo_is_their_canonical_json():
+    cases = grid.expand(compose(QUICK + ["speeds_kmh=[250]", "+grid.pantograph.m1=[6.0,7.0]"]))
+    twin = {**cases[0], "speed_kmh": 250}  # an int speed is another identity than 250.0
+    memo = {}
+    texts = [grid.identity_json(c, memo) for c in cases + [twin]]
+    assert texts == [canonical_json(grid.identity(c)) for c in cases + [twin]]
+    assert len(set(texts)) == 3
+
+
+def test_the_grid_s_copy_of_a_section_is_a_json_round_trip():
+    section = {"a": [1, 2.5, {"b": None}], "t": (1, 2), "n": np.float64(0.5), 3: "int key", "x": math.inf,
+               "flag": True, "s": "text"}
+    copied = grid._copy(section)
+    assert copied == json.loads(json.dumps(section))
+    assert type(copied["n"]) is float and copied["t"] == [1, 2] and "3" in copied
+    plain = {"a": [1, {"b": [2]}], "c": "d"}
+    deep = grid._copy(plain)
+    deep["a"][1]["b"].append(3)
+    assert plain == {"a": [1, {"b": [2]}], "c": "d"}  # nothing shared with the original
+
+
+def test_a_sweep_s_own_table_equals_the_store_s(tmp_path):
+    """The result table of a sweep that ran every case is built from its rows in memory; a
+    rerun reads the same rows back from the store."""
+    cfg = _grid_cfg(tmp_path / "s")
+    first = run_sweep(cfg)
+    again = run_sweep(cfg)
+    pd.testing.assert_frame_equal(first, again)
