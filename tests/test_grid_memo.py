@@ -81,6 +81,52 @@ def test_each_pantograph_is_built_once_and_the_numbers_are_a_lone_case_s(tmp_pat
             assert row[col] == alone[col], (case["model"], case["speed_kmh"], col)
 
 
+def test_a_run_takes_its_pantograph_out_of_the_memo(tmp_path):
+    cfg = _grid_cfg(tmp_path / "s", "models=[NSWC]")
+    runner = Runner()
+    cases = prepare(cfg)
+    runner.prepare(cases)
+    memo = grid_memo(runner.context, family_of(cases[0]))
+    pantographs = [k for k in memo if k[0] == "pantograph"]
+    assert len(pantographs) == len(cases) == 6
+    for case in cases:
+        runner.run(case)
+    assert [k for k in memo if k[0] == "pantograph"] == []  # each used once, by its run
+    assert memo  # the sections the grid shares stay for the pass (contact, dynamics, settings, profile)
+
+
+def test_a_subclass_s_own_validate_check_and_shared_key_are_served(tmp_path):
+    """The grid forms of the 1-dof family serve a subclass's own plain methods."""
+    from catstudy.errors import ParameterError
+    from catstudy.models import register_family
+
+    calls = {"check": 0, "shared_key": 0}
+
+    class Strict(oned.OneDofFamily):
+        def validate(self, case):
+            super().validate(case)
+            if case["speed_kmh"] > 250:
+                raise ParameterError("speed_kmh", case["speed_kmh"], "this family stops at 250 km/h")
+
+        def shared_key(self, case):
+            calls["shared_key"] += 1
+            return super().shared_key(case)
+
+        def check(self, case, shared):
+            calls["check"] += 1
+            super().check(case, shared)
+
+    original = family_of({"stiffness": {"name": "nonsmooth"}})
+    register_family(Strict())
+    try:
+        with pytest.raises(ParameterError, match="speed_kmh"):
+            prepare(_grid_cfg(tmp_path / "s", "speeds_kmh=[200,300]"))
+        df = run_sweep(_grid_cfg(tmp_path / "s", "speeds_kmh=[200]", "models=[NSWC]"))
+        assert len(df) == 3 and calls["shared_key"] >= 3 and calls["check"] == 3
+    finally:
+        register_family(original)
+
+
 def test_runs_of_cases_never_checked_in_a_pass_add_nothing_to_the_memo(tmp_path):
     cfg = _grid_cfg(tmp_path / "s", "models=[NSWC]", "speeds_kmh=[250]")
     runner = Runner()
@@ -98,11 +144,11 @@ def test_runs_of_cases_never_checked_in_a_pass_add_nothing_to_the_memo(tmp_path)
 
 def test_the_identity_of_cases_sharing_a_memo_is_their_canonical_json():
     cases = grid.expand(compose(QUICK + ["speeds_kmh=[250]", "+grid.pantograph.m1=[6.0,7.0]"]))
-    twin = {**cases[0], "speed_kmh": 250}  # an int speed is another identity than 250.0
-    memo = {}
-    texts = [grid.identity_json(c, memo) for c in cases + [twin]]
-    assert texts == [canonical_json(grid.identity(c)) for c in cases + [twin]]
-    assert len(set(texts)) == 3
+    twins = [{**cases[0], "speed_kmh": 250}, {**cases[0], "speed_kmh": 0.0}, {**cases[0], "speed_kmh": -0.0}]
+    memo = {}  # an int speed is another identity than 250.0, and -0.0 another than 0.0
+    texts = [grid.identity_json(c, memo) for c in cases + twins]
+    assert texts == [canonical_json(grid.identity(c)) for c in cases + twins]
+    assert len(set(texts)) == 5
 
 
 def test_the_grid_s_copy_of_a_section_is_a_json_round_trip():
@@ -111,10 +157,12 @@ def test_the_grid_s_copy_of_a_section_is_a_json_round_trip():
     copied = grid._copy(section)
     assert copied == json.loads(json.dumps(section))
     assert type(copied["n"]) is float and copied["t"] == [1, 2] and "3" in copied
-    plain = {"a": [1, {"b": [2]}], "c": "d"}
-    deep = grid._copy(plain)
+    plain = {"a": [1, {"b": [2, 0.5, None, True]}], "c": "d", "e": {"f": np.float64(1.5), "g": (1,)}}
+    deep = grid._copy(plain)  # str keys: copied by the recursive path (the odd values by JSON)
+    assert deep == json.loads(json.dumps(plain)) and type(deep["e"]["f"]) is float and deep["e"]["g"] == [1]
     deep["a"][1]["b"].append(3)
-    assert plain == {"a": [1, {"b": [2]}], "c": "d"}  # nothing shared with the original
+    deep["e"]["h"] = 0
+    assert plain["a"] == [1, {"b": [2, 0.5, None, True]}] and "h" not in plain["e"]  # nothing shared
 
 
 def test_a_sweep_s_own_table_equals_the_store_s(tmp_path):

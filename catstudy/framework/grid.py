@@ -133,15 +133,15 @@ def identity(case: dict) -> dict:
 
 
 def identity_json(case: dict, memo: dict | None = None) -> str:
-    """``canonical_json(identity(case))``, each config section serialised once per object
-    (``memo``: id -> JSON, valid while the sections live)."""
+    """``canonical_json(identity(case))``, each config section serialised once per object and
+    each scalar once per value (``memo``: (key, id or value) -> JSON, valid while the sections live)."""
     memo = {} if memo is None else memo
     parts = []
     for k, v in sorted(identity(case).items()):
         if isinstance(v, (dict, list)):
             key = (k, id(v))
         elif isinstance(v, (str, int, float)) or v is None:
-            key = (k, type(v), v)  # the type too: 250 and 250.0 differ in JSON
+            key = (k, type(v), repr(v))  # 250 and 250.0, 0.0 and -0.0 differ in JSON
         else:
             key = None
         text = memo.get(key) if key is not None else None

@@ -107,7 +107,7 @@ class Store:
         out = []
         if df.empty:
             return out
-        if df["experiment"].nunique() == 1 and df["model"].nunique() == 1:  # the usual case: no copy
+        if df["experiment"].nunique(dropna=False) == 1 and df["model"].nunique(dropna=False) == 1:  # the usual case
             groups = [((df["experiment"].iat[0], df["model"].iat[0]), df)]
         else:
             groups = df.groupby(["experiment", "model"], sort=True)

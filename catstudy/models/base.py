@@ -26,9 +26,10 @@ Over a grid the framework calls :meth:`validate`, :meth:`shared_key` and :meth:`
 through their ``*_in_grid`` forms, which add a ``memo``: a dict of the family's own that lives
 for one pass over a grid's cases. Those cases share every config section a grid point does
 not change (one object, never mutated meanwhile), so a family may build what depends on a
-section once per pass instead of once per case; by default the forms call the plain methods.
-The memo of the checks (:func:`grid_memo`) is then kept in the run's context, so that
-:meth:`run`, in the process that checked the cases, may take what the checks built.
+section once per pass instead of once per case; by default the forms call the plain methods
+(and a family that implements a form serves a subclass's own plain method through it). The
+memo of the checks (:func:`grid_memo`) is then kept in the run's context, so that :meth:`run`,
+in the process that checked the cases, may take what the checks built.
 """
 from __future__ import annotations
 
@@ -63,9 +64,10 @@ class RunContext:
     cache: Any = None  #: object with ``get(name)``, ``put(name, arrays)`` and ``get_or_build(name, build)``, or None
     progress: bool = True  #: print progress of long preparations
     memo: dict = field(default_factory=dict)  #: per-process scratch (e.g. assembled models), never pickled
+    grids: dict = field(default_factory=dict)  #: each family's memo of the grid last checked (:func:`grid_memo`), never pickled
 
     def __getstate__(self):
-        return {"cache": self.cache, "progress": self.progress, "memo": {}}
+        return {"cache": self.cache, "progress": self.progress, "memo": {}, "grids": {}}
 
 
 class ModelFamily:
@@ -166,12 +168,12 @@ class ModelFamily:
 
 def grid_memo(context: RunContext, family: ModelFamily, new: dict | None = None) -> dict:
     """``family``'s memo of the grid last checked in this process (see the module docstring),
-    kept in ``context.memo``; ``new``: the memo for the next pass of checks (a new dict, or the
-    one its validation filled)."""
-    key = ("grid memo", family.name)
-    if new is not None or key not in context.memo:
-        context.memo[key] = {} if new is None else new
-    return context.memo[key]
+    kept in ``context.grids`` (apart from the scratch ``context.memo``, which families clear);
+    ``new``: the memo for the next pass of checks (a new dict, or the one its validation filled)."""
+    if new is not None:
+        context.grids[family.name] = new
+        return new
+    return context.grids.setdefault(family.name, {})
 
 
 def contact_name(case: dict) -> str:

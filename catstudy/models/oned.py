@@ -345,10 +345,19 @@ class OneDofFamily(ModelFamily):
     solvers = ("rk4", "reference")
     runners = {"rk4": _run_rk4, "reference": _run_reference}
 
+    def _overridden(self, name: str) -> bool:
+        """A subclass's own plain ``name`` (validate, shared_key, check), which the grid forms then call."""
+        return getattr(type(self), name) is not getattr(OneDofFamily, name)
+
     def validate(self, case):
-        self.validate_in_grid(case, None)
+        self._validate(case, None)
 
     def validate_in_grid(self, case, memo):
+        if self._overridden("validate"):
+            return self.validate(case)
+        self._validate(case, memo)
+
+    def _validate(self, case, memo):
         if case["solver"]["name"] == "newmark":
             raise ParameterError("solver.name", "newmark", "Newmark integrates the FE model (model=FE) only")
         super().validate(case)
@@ -360,6 +369,8 @@ class OneDofFamily(ModelFamily):
         return profile_key(case)
 
     def shared_key_in_grid(self, case, memo):
+        if self._overridden("shared_key"):
+            return self.shared_key(case)
         return once(memo, ("profile_key",), (case["stiffness"], case["catenary"]), lambda: profile_key(case))
 
     def prepare_shared(self, cases, context):
@@ -394,6 +405,8 @@ class OneDofFamily(ModelFamily):
         check_runnable(case, profile_from_arrays(shared))
 
     def check_in_grid(self, case, shared, memo):
+        if self._overridden("check"):
+            return self.check(case, shared)
         check_runnable(case, once(memo, ("profile",), (shared,), lambda: profile_from_arrays(shared)), memo)
 
     def warnings(self, cases):

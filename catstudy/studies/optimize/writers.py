@@ -110,7 +110,6 @@ def _plots(study, out: Path, objectives) -> None:
     import matplotlib.pyplot as plt
     from optuna.visualization import matplotlib as ovm
 
-    warnings.filterwarnings("ignore", category=optuna.exceptions.ExperimentalWarning)
     done = study.get_trials(deepcopy=False, states=(optuna.trial.TrialState.COMPLETE,))
     jobs = []
     kw = {} if len(objectives) == 1 else {"target": lambda t: t.values[0], "target_name": objectives[0]}
@@ -121,7 +120,11 @@ def _plots(study, out: Path, objectives) -> None:
         jobs.append(("importances", lambda: ovm.plot_param_importances(study, **kw)))
     for name, fn in jobs:
         try:
-            ax = fn()
+            with warnings.catch_warnings():  # here only: the plots are experimental, and every objective is minimised
+                warnings.filterwarnings("ignore", category=optuna.exceptions.ExperimentalWarning)
+                warnings.filterwarnings("ignore", message="PedAnovaImportanceEvaluator computes the importances",
+                                        category=UserWarning)
+                ax = fn()
             fig = ax.figure if hasattr(ax, "figure") else ax[0].figure
             fig.savefig(out / f"{name}.png", dpi=110, bbox_inches="tight")
             plt.close(fig)
