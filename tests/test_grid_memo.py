@@ -172,3 +172,19 @@ def test_a_sweep_s_own_table_equals_the_store_s(tmp_path):
     first = run_sweep(cfg)
     again = run_sweep(cfg)
     pd.testing.assert_frame_equal(first, again)
+
+
+def test_a_grid_point_owns_what_it_changes_and_shares_the_rest():
+    cfg = compose(QUICK + ["speeds_kmh=[250]", "+grid.catenary.contact_wire.tension=[15000.0,16000.0]",
+                           "+grid.catenary.droppers.0=[4.0,5.0]"])
+    before = json.dumps(cfg, sort_keys=True)
+    a, b, c, d = grid.expand(cfg)
+    assert json.dumps(cfg, sort_keys=True) == before  # the config is not changed
+    assert [x["catenary"]["contact_wire"]["tension"] for x in (a, b, c, d)] == [15000.0, 15000.0, 16000.0, 16000.0]
+    assert [x["catenary"]["droppers"][0] for x in (a, b, c, d)] == [4.0, 5.0, 4.0, 5.0]
+    assert a["catenary"]["droppers"][1:] == cfg["catenary"]["droppers"][1:]
+    for x, y in ((a, b), (a, c), (b, d)):  # on the path of a grid key: each point its own objects
+        assert x["catenary"] is not y["catenary"] and x["catenary"]["contact_wire"] is not y["catenary"]["contact_wire"]
+        assert x["catenary"]["droppers"] is not y["catenary"]["droppers"]
+        assert x["catenary"]["messenger"] is y["catenary"]["messenger"]  # off it: shared, never changed
+        assert x["pantograph"] is y["pantograph"]

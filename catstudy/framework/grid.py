@@ -50,8 +50,10 @@ def _flatten(d: dict, prefix: str = "") -> dict:
     return out
 
 
-def _set_path(case: dict, path: str, value) -> None:
-    """Set a dotted config key; a number addresses a list element (``pantograph.masses.0``)."""
+def _set_path(case: dict, path: str, value, copied: set | None = None) -> None:
+    """Set a dotted config key; a number addresses a list element (``pantograph.masses.0``).
+    ``copied``: the ids of the containers that belong to ``case`` alone; any other container
+    on the path is copied first (so the objects ``case`` shares with other cases never change)."""
     node = case
     parts = path.split(".")
     for i, p in enumerate(parts):
@@ -65,7 +67,11 @@ def _set_path(case: dict, path: str, value) -> None:
         if last:
             node[key] = value
         else:
-            node = node[key]
+            child = node[key]
+            if copied is not None and isinstance(child, (dict, list)) and id(child) not in copied:
+                child = node[key] = dict(child) if isinstance(child, dict) else list(child)
+                copied.add(id(child))
+            node = child
 
 
 def _grid_combos(cfg: dict) -> tuple[list[str], list[tuple]]:
@@ -100,21 +106,21 @@ def expand(cfg: dict) -> list[dict]:
 
     The config sections a grid point does not change are shared by its cases (one object,
     never mutated after expansion), so that validation, identity and columns of a section
-    are computed once per section, not once per case."""
+    are computed once per section, not once per case; a section it changes is its own (a
+    copy of each container on the path of a grid key; what lies off that path is shared)."""
     base = base_case(cfg)
     speeds = cfg.get("speeds_kmh") or []
     if not speeds:
         raise ParameterError("speeds_kmh", speeds, "needs at least one speed [km/h]")
     keys, combos = _grid_combos(cfg)
-    touched = {k.split(".")[0] for k in keys}
     labels = list(cfg.get("models") or [None])
     cases = []
     for label in labels:
         mcase = _copy(apply_model(base, label) if label else base)
         for combo in combos:
-            gcase = {k: (_copy(v) if k in touched else v) for k, v in mcase.items()}
+            gcase, copied = dict(mcase), set()  # each container on a grid key's path copied once
             for k, v in zip(keys, combo):
-                _set_path(gcase, k, v)
+                _set_path(gcase, k, v, copied)
             gcase["model"] = model_label(gcase)
             grid_point = dict(zip(keys, combo))
             for v in speeds:

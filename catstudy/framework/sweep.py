@@ -127,7 +127,9 @@ class _Writer:
         if self.store is None:
             df = pd.DataFrame(self.memory)
         elif self.frames and self.written.issuperset(wanted):
-            df = one_row_each(pd.concat(self.frames, ignore_index=True) if len(self.frames) > 1 else self.frames[0])
+            df = pd.concat(self.frames, ignore_index=True) if len(self.frames) > 1 else self.frames[0]
+            if len(df) > len(self.written):  # several rows of one case (pantographs), or one case twice
+                df = one_row_each(df)
         else:
             return None
         return df if self.written == wanted or not len(df) else df[df["case_id"].isin(wanted)]
