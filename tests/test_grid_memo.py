@@ -188,3 +188,24 @@ def test_a_grid_point_owns_what_it_changes_and_shares_the_rest():
         assert x["catenary"]["droppers"] is not y["catenary"]["droppers"]
         assert x["catenary"]["messenger"] is y["catenary"]["messenger"]  # off it: shared, never changed
         assert x["pantograph"] is y["pantograph"]
+
+
+def test_the_writer_counts_cases_not_rows(tmp_path):
+    """What an interrupt reports as saved: cases (an FE case has one row per pantograph)."""
+    from catstudy.framework.store import Store
+    from catstudy.framework.sweep import _Writer
+
+    rows = [{"case_id": cid, "experiment": "e", "model": "FEPC", "pantograph_index": i, "f_max_N": 1.0 + i}
+            for cid in ("a", "b") for i in (0, 1)]
+    writer = _Writer(Store(tmp_path / "s"), False, 3600.0)
+    writer([(r, None) for r in rows[:2]])
+    writer.flush()
+    writer([(r, None) for r in rows[2:]])
+    writer.flush()
+    assert writer.saved == 2 and len(Store(tmp_path / "s").load()) == 4
+    table = writer.rows(["a", "b"])  # two flushes: their rows, each case's pantographs once
+    assert list(table["pantograph_index"]) == [0, 1, 0, 1] and list(table["case_id"]) == ["a", "a", "b", "b"]
+    assert writer.rows(["a", "c"]) is None  # a case it did not write: read the store
+    memory = _Writer(None, False, 3600.0)
+    memory([(r, None) for r in rows])
+    assert memory.saved == 2 and len(memory.rows(["a"])) == 2

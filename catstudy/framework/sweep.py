@@ -86,7 +86,7 @@ class _Writer:
 
     def __init__(self, store: Store | None, want_ts: bool, flush_s: float):
         self.store, self.want_ts, self.flush_s = store, want_ts, flush_s
-        self.pending, self.memory, self.frames, self.written, self.saved = [], [], [], set(), 0
+        self.pending, self.memory, self.frames, self.written = [], [], [], set()
         self.last = time.monotonic()
 
     def __call__(self, results):
@@ -94,7 +94,6 @@ class _Writer:
         if self.store is None:
             self.memory.extend(rows)
             self.written.update(r["case_id"] for r in rows)
-            self.saved += len(rows)
             return
         if self.want_ts:
             for row, ts in results:
@@ -112,9 +111,13 @@ class _Writer:
             self.store.write_frame(df)
             self.frames.append(df)
             self.written.update(df["case_id"])
-            self.saved += len(self.pending)
             self.pending.clear()
         self.last = time.monotonic()
+
+    @property
+    def saved(self) -> int:
+        """Cases kept so far (an FE case has a row per pantograph)."""
+        return len(self.written)
 
     def rows(self, case_ids: list[str]) -> pd.DataFrame | None:
         """The rows of ``case_ids`` as the store would give them back, if this writer wrote
