@@ -191,48 +191,55 @@ def _interface_history(xB, vB, aB, a0, a1, a2, alpha, ytB, y2B):
 
 
 @njit(cache=True)
-def _modal_pass(update, seg_type, seg_offset, bnd, type_meb, lam, Dinv, eta, etad, etadd, h_eta, xBp, ytB, zf,
-                cM, a0, a1, a2, alpha, beta, dt, loc_in, loc_x, loc_out):
-    """One pass over the modal coordinates (see :func:`_modal_pass_any`)."""
-    nbs = bnd.shape[1]
-    if nbs != 4:  # the single-wire substructures between attachments have 4; this is their unrolled loop
+def _modal_pass(update, seg_type, seg_offset, bnd, type_meb, type_mbe, lam, Dinv, eta, etad, etadd, h_eta, xBp, ytB,
+                zf, cM, a0, a1, a2, alpha, beta, dt, loc_in, loc_x, loc_out):
+    """One pass over the modal coordinates (see :func:`_modal_pass_any`); ``type_mbe`` is
+    ``type_meb`` with its last two axes swapped (slot, mode), so that the loop over a
+    substructure's modes reads every array with unit stride."""
+    if bnd.shape[1] != 4:  # the single-wire substructures between attachments have 4; this is their unrolled loop
         _modal_pass_any(update, seg_type, seg_offset, bnd, type_meb, lam, Dinv, eta, etad, etadd, h_eta, xBp, ytB, zf,
                         cM, a0, a1, a2, alpha, beta, dt, loc_in, loc_x, loc_out)
         return
     for i in range(zf.size):
         zf[i] = 0.0
-    hdt = 0.5 * dt
     for g in range(seg_type.size):
-        tg = seg_type[g]
-        off = seg_offset[g]
-        b0, b1, b2, b3 = bnd[g, 0], bnd[g, 1], bnd[g, 2], bnd[g, 3]
-        x0, x1, x2, x3 = cM * xBp[b0], cM * xBp[b1], cM * xBp[b2], cM * xBp[b3]
-        y0, y1, y2_, y3 = ytB[b0], ytB[b1], ytB[b2], ytB[b3]
-        o0 = o1 = o2 = o3 = 0.0
-        for m in range(seg_offset[g + 1] - off):
-            i = off + m
-            c0, c1, c2, c3 = type_meb[tg, m, 0], type_meb[tg, m, 1], type_meb[tg, m, 2], type_meb[tg, m, 3]
-            e, ed, edd = eta[i], etad[i], etadd[i]
-            di = Dinv[i]
-            if update:
-                en = (h_eta[i] - c0 * x0 - c1 * x1 - c2 * x2 - c3 * x3) * di
-                an = a0 * (en - e) - a2 * ed - edd
-                ed += hdt * (edd + an)
-                e, edd = en, an
-                eta[i], etad[i], etadd[i] = e, ed, edd
-            y2 = a1 * e + ed
-            yt = a0 * e + a2 * ed + edd + alpha * y2
-            he = yt + beta * lam[i] * y2 + c0 * y0 + c1 * y1 + c2 * y2_ + c3 * y3
-            h_eta[i] = he
-            w = yt - cM * di * he
-            o0 += c0 * w
-            o1 += c1 * w
-            o2 += c2 * w
-            o3 += c3 * w
-        zf[b0] += o0
-        zf[b1] += o1
-        zf[b2] += o2
-        zf[b3] += o3
+        off, end = seg_offset[g], seg_offset[g + 1]
+        b = bnd[g]
+        o = _modal_pass_4(update, type_mbe[seg_type[g]], lam[off:end], Dinv[off:end], eta[off:end], etad[off:end],
+                          etadd[off:end], h_eta[off:end], cM * xBp[b[0]], cM * xBp[b[1]], cM * xBp[b[2]],
+                          cM * xBp[b[3]], ytB[b[0]], ytB[b[1]], ytB[b[2]], ytB[b[3]], cM, a0, a1, a2, alpha, beta, dt)
+        for sl in range(4):
+            zf[b[sl]] += o[sl]
+
+
+@njit(cache=True, fastmath=True)
+def _modal_pass_4(update, mbe, lam, Dinv, eta, etad, etadd, h_eta, x0, x1, x2, x3, y0, y1, y2_, y3,
+                  cM, a0, a1, a2, alpha, beta, dt):
+    """:func:`_modal_pass` on one substructure of 4 boundary slots (its modes' slices;
+    ``x`` the slots' c_M u_B, ``y`` their history yt_B); returns its 4 entries of zf.
+    Reassociated (fastmath): the sums over the modes are vectorised."""
+    hdt = 0.5 * dt
+    o0 = o1 = o2 = o3 = 0.0
+    for m in range(eta.size):
+        c0, c1, c2, c3 = mbe[0, m], mbe[1, m], mbe[2, m], mbe[3, m]
+        e, ed, edd = eta[m], etad[m], etadd[m]
+        di = Dinv[m]
+        if update:
+            en = (h_eta[m] - c0 * x0 - c1 * x1 - c2 * x2 - c3 * x3) * di
+            an = a0 * (en - e) - a2 * ed - edd
+            ed += hdt * (edd + an)
+            e, edd = en, an
+            eta[m], etad[m], etadd[m] = e, ed, edd
+        y2 = a1 * e + ed
+        yt = a0 * e + a2 * ed + edd + alpha * y2
+        he = yt + beta * lam[m] * y2 + c0 * y0 + c1 * y1 + c2 * y2_ + c3 * y3
+        h_eta[m] = he
+        w = yt - cM * di * he
+        o0 += c0 * w
+        o1 += c1 * w
+        o2 += c2 * w
+        o3 += c3 * w
+    return o0, o1, o2, o3
 
 
 @njit(cache=True)
@@ -278,19 +285,62 @@ def _modal_pass_any(update, seg_type, seg_offset, bnd, type_meb, lam, Dinv, eta,
 
 
 @njit(cache=True)
-def _head_response(j, e, N, cw_code, cw_seg, cw_row, seg_type, seg_offset, seg_bnd, type_phi, type_psi, type_meb,
-                   Dinv, cM, Sig, hseg, hni, hnp, irow, ival, pidx, pval, zval, b_eta, Uj, dir_idx, dir_val, zvec):
-    """Head ``j`` on element ``e`` (weights N): its substructure, reduced unit load and the
-    interface response Uj[j] = Sigma^-1 z_j of a unit upward force there."""
+def _head_load(j, e, N, cw_code, cw_seg, cw_row, seg_type, seg_offset, seg_bnd, type_phi, type_psi, type_meb,
+               Dinv, cM, hseg, hni, hnp, irow, ival, pidx, pval, zval, b_eta, dir_idx, dir_val):
+    """Head ``j`` on element ``e`` (weights N): its substructure and reduced unit load."""
     seg, ni, nb = _head_shape(e, N, cw_code, cw_seg, cw_row, irow[j], ival[j], dir_idx, dir_val)
     hseg[j], hni[j] = seg, ni
     hnp[j] = _unit_load(seg, ni, nb, irow[j], ival[j], dir_idx, dir_val, seg_type, seg_offset, seg_bnd, type_phi,
                         type_psi, type_meb, Dinv, cM, b_eta[j], pidx[j], pval[j], zval[j])
+
+
+@njit(cache=True)
+def _head_response(j, e, N, cw_code, cw_seg, cw_row, seg_type, seg_offset, seg_bnd, type_phi, type_psi, type_meb,
+                   Dinv, cM, Sig, hseg, hni, hnp, irow, ival, pidx, pval, zval, b_eta, Uj, dir_idx, dir_val, zvec):
+    """:func:`_head_load`, and the interface response Uj[j] = Sigma^-1 z_j of a unit upward
+    force at the head."""
+    _head_load(j, e, N, cw_code, cw_seg, cw_row, seg_type, seg_offset, seg_bnd, type_phi, type_psi, type_meb,
+               Dinv, cM, hseg, hni, hnp, irow, ival, pidx, pval, zval, b_eta, dir_idx, dir_val)
     for i in range(zvec.size):
         zvec[i] = 0.0
     for a in range(hnp[j]):
         zvec[pidx[j, a]] += zval[j, a]
     Uj[j] = _band_solve(Sig, zvec)
+
+
+@njit(cache=True)
+def _slot_of(col_idx, i):
+    for b in range(col_idx.size):
+        if col_idx[b] == i:
+            return b
+    return -1
+
+
+@njit(cache=True)
+def _head_interface_response(j, Sig, hnp, pidx, zval, col_idx, cols, zvec, Uj):
+    """Uj[j] = Sigma^-1 z_j as the sum of the columns Sigma^-1 e_i of the few interface dofs
+    i that z_j loads (those of the head's substructure and element): the columns are kept
+    per head (``col_idx[j]`` their dofs, -1 none) and solved only for a dof the head has
+    newly reached, so that a step costs a few vector sums instead of a banded solve."""
+    n = hnp[j]
+    for a in range(n):
+        i = pidx[j, a]
+        if _slot_of(col_idx[j], i) >= 0:
+            continue
+        for b in range(col_idx.shape[1]):  # a slot whose dof the head no longer loads
+            held = col_idx[j, b]
+            if held < 0 or _slot_of(pidx[j, :n], held) < 0:
+                zvec[:] = 0.0
+                zvec[i] = 1.0
+                cols[j, b] = _band_solve(Sig, zvec)
+                col_idx[j, b] = i
+                break
+    Uj[j] = 0.0
+    for a in range(n):
+        c = cols[j, _slot_of(col_idx[j], pidx[j, a])]
+        z = zval[j, a]
+        for i in range(Uj.shape[1]):
+            Uj[j, i] += z * c[i]
 
 
 @njit(cache=True)
@@ -373,6 +423,7 @@ def _kernel(Sig, KBB, MBB, seg_type, seg_offset, seg_bnd, type_phi, type_psi, ty
     ytB, y2B, hB = np.zeros(nB + 1), np.zeros(nB), np.zeros(nB)
     zf, xBp = np.zeros(nB + 1), np.zeros(nB + 1)  # padded: index nB collects the absent boundary slots
     bnd = np.where(seg_bnd >= 0, seg_bnd, nB)
+    type_mbe = np.ascontiguousarray(np.transpose(type_meb, (0, 2, 1)))
     loc_in, loc_x, loc_out = np.zeros(nbs), np.zeros(nbs), np.zeros(nbs)
     h_eta = np.zeros(nm)
     n_nodes = x_nodes.size
@@ -392,6 +443,8 @@ def _kernel(Sig, KBB, MBB, seg_type, seg_offset, seg_bnd, type_phi, type_psi, ty
     zval = np.zeros((P, nbs + 4))
     b_eta = np.zeros((P, kmax))
     Uj = np.zeros((P, nB))
+    col_idx = np.full((P, nbs + 4), -1, np.int64)  # the interface columns of Sigma^-1 each head holds
+    cols = np.zeros((P, nbs + 4, nB))
     zvec = np.zeros(nB)
     Wd = np.zeros((nd, nB))  # Sigma^-1 e_s of each dropper, computed when first needed
     wd_done = np.zeros(nd, np.bool_)
@@ -408,7 +461,7 @@ def _kernel(Sig, KBB, MBB, seg_type, seg_offset, seg_bnd, type_phi, type_psi, ty
     for i in range(nB):
         xBp[i] = xB[i]
     _interface_history(xB, vB, aB, a0, a1, a2, alpha, ytB, y2B)
-    _modal_pass(False, seg_type, seg_offset, bnd, type_meb, lam, Dinv, eta, etad, etadd, h_eta, xBp, ytB, zf,
+    _modal_pass(False, seg_type, seg_offset, bnd, type_meb, type_mbe, lam, Dinv, eta, etad, etadd, h_eta, xBp, ytB, zf,
                 cM, a0, a1, a2, alpha, beta, dt, loc_in, loc_x, loc_out)
     active = np.ones(P, np.bool_)
     slack = slack_init.copy()
@@ -440,9 +493,9 @@ def _kernel(Sig, KBB, MBB, seg_type, seg_offset, seg_bnd, type_phi, type_psi, ty
             N = _hermite((xp - x_nodes[e]) / l, l)
             ws[j] = (N[0] * us_cw[2 * e] + N[1] * us_cw[2 * e + 1] + N[2] * us_cw[2 * e + 2] + N[3] * us_cw[2 * e + 3]
                      + wire_offset[step, j])
-            _head_response(j, e, N, cw_code, cw_seg, cw_row, seg_type, seg_offset, seg_bnd, type_phi, type_psi,
-                           type_meb, Dinv, cM, Sig, hseg, hni, hnp, irow, ival, pidx, pval, zval, b_eta, Uj,
-                           dir_idx, dir_val, zvec)
+            _head_load(j, e, N, cw_code, cw_seg, cw_row, seg_type, seg_offset, seg_bnd, type_phi, type_psi,
+                       type_meb, Dinv, cM, hseg, hni, hnp, irow, ival, pidx, pval, zval, b_eta, dir_idx, dir_val)
+            _head_interface_response(j, Sig, hnp, pidx, zval, col_idx, cols, zvec, Uj)
             seg = hseg[j]
             y = 0.0
             for a in range(hnp[j]):
@@ -566,7 +619,7 @@ def _kernel(Sig, KBB, MBB, seg_type, seg_offset, seg_bnd, type_phi, type_psi, ty
                 for m in range(seg_offset[sg + 1] - off):
                     h_eta[off + m] += f[j] * b_eta[j, m]
         _interface_history(xB, vB, aB, a0, a1, a2, alpha, ytB, y2B)
-        _modal_pass(True, seg_type, seg_offset, bnd, type_meb, lam, Dinv, eta, etad, etadd, h_eta, xBp, ytB, zf,
+        _modal_pass(True, seg_type, seg_offset, bnd, type_meb, type_mbe, lam, Dinv, eta, etad, etadd, h_eta, xBp, ytB, zf,
                     cM, a0, a1, a2, alpha, beta, dt, loc_in, loc_x, loc_out)
         for j in range(P):
             qn = qfree[j] - Binv[j, :, 0] * f[j]
