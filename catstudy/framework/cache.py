@@ -16,8 +16,10 @@ any work leaves nothing behind.
   compile every FE kernel a second time (13 s for cms, 8 s for modal, per fresh cache).
 - It is written under a temporary name in the cache folder, then renamed: readers never
   see part of an entry.
-- One builder at a time per name: ``fcntl.flock`` on ``<name>.lock``; a second process
-  waits for the lock, then loads what the first one stored.
+- One builder at a time per name: an OS lock on ``<name>.lock`` (:class:`filelock.FileLock`:
+  ``flock`` on POSIX, ``msvcrt.locking`` on Windows, released by the system when its holder
+  dies, so a killed builder blocks no one); a second process waits for the lock, then loads
+  what the first one stored.
 - An entry that does not read back (missing or truncated file, checksum or manifest
   mismatch) is moved to ``quarantine/`` with one warning and built again.
 - A small in-process memo keeps the last few entries.
@@ -29,7 +31,6 @@ It imports no other framework module.
 """
 from __future__ import annotations
 
-import fcntl
 import hashlib
 import json
 import os
@@ -125,12 +126,10 @@ class DirectoryCache:
     @contextmanager
     def _lock(self, name):
         self.folder.mkdir(parents=True, exist_ok=True)
-        with open(self.folder / f"{name}.lock", "a+") as fh:
-            fcntl.flock(fh.fileno(), fcntl.LOCK_EX)
-            try:
-                yield
-            finally:
-                fcntl.flock(fh.fileno(), fcntl.LOCK_UN)
+        from filelock import FileLock  # here: a run that finds every entry stored never pays its import (about 20 ms)
+
+        with FileLock(self.folder / f"{name}.lock"):
+            yield
 
     @staticmethod
     def _load(path: Path):
