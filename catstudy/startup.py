@@ -66,13 +66,14 @@ def compose_run(name: str, overrides: list[str], argv: list[str]) -> ComposedRun
 
 class ComposeAhead:
     """``compose_run(name, overrides, argv)`` in a forked child; :meth:`result` collects it.
-    Nothing is forked but on Linux and in a process with one thread (a fork copies no other
-    thread, and a lock one of them held would hang the child)."""
+    Nothing is forked but on Linux, where ``os.fork`` exists, and in a process with one thread
+    (a fork copies no other thread, and a lock one of them held would hang the child); elsewhere
+    (Windows) :meth:`result` is None and this process composes."""
 
     def __init__(self, name: str, overrides: list[str], argv: list[str], timeout_s: float = 120.0):
         self.pid = self.read = None
         self.deadline = time.monotonic() + timeout_s
-        if not sys.platform.startswith("linux") or threading.active_count() > 1:
+        if not sys.platform.startswith("linux") or not hasattr(os, "fork") or threading.active_count() > 1:
             return
         read, write = os.pipe()
         held = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT, signal.SIGTERM})

@@ -391,7 +391,7 @@ def _load():
         import os
 
         return [round(v, 2) for v in os.getloadavg()]
-    except OSError:
+    except (OSError, AttributeError):  # AttributeError: no load average on Windows
         return None
 
 

@@ -143,7 +143,7 @@ def _load():
 
     try:
         return [round(v, 2) for v in os.getloadavg()]
-    except OSError:
+    except (OSError, AttributeError):  # AttributeError: no load average on Windows
         return None
 
 
