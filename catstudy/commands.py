@@ -106,13 +106,44 @@ def simulate(cfg: dict, out: Path) -> dict:
 
 def _table_columns(df: pd.DataFrame, cfg: dict) -> list[str]:
     """The printed columns: model, speed, the pantograph (where a case has several), every
-    grid parameter (so rows can be told apart), stats."""
+    grid parameter (so rows can be told apart), stats: the mean and σ a verdict judges (of
+    the 0-20 Hz force where the rows have it), and the verdict."""
     grid_cols = []
     for key in grid.flatten(cfg.get("grid") or {}):
         grid_cols += [c for c in df.columns if c == key or c.startswith(key + "_")][:1]
-    stats = ["f_max_N", "f_p2p_N", "f_mean_N", "f_std_N", "loss_fraction"]
+    filtered = "f_std_lp_N" in df.columns
+    stats = ["f_max_N", "f_p2p_N", "f_mean_lp_N" if filtered else "f_mean_N", "f_std_lp_N" if filtered else "f_std_N",
+             "loss_fraction", "passes"]
     pantograph = [c for c in PANTOGRAPH_COLUMNS if c in df.columns]
     return ["model", "speed_kmh", *pantograph, *grid_cols, *[c for c in stats if c in df.columns]]
+
+
+TABLE_ROWS = 40  #: a sweep prints every row up to this many, else the first and last ones with counts
+EDGE_ROWS = 10
+
+
+def print_table(df: pd.DataFrame, cfg: dict) -> None:
+    """The sweep's rows (``sweep.print=all``: every one; else every one up to TABLE_ROWS, above
+    that the first and last EDGE_ROWS and the counts of rows by model and by verdict)."""
+    import pandas as pd
+
+    shown = df[_table_columns(df, cfg)]
+    formats = {c: (lambda v: f"{v:.4f}") if c == "loss_fraction" else (lambda v: f"{v:.2f}")
+               for c in shown.columns if shown[c].dtype.kind == "f"}
+    every = (cfg.get("sweep") or {}).get("print", "summary") == "all" or len(shown) <= TABLE_ROWS
+    with pd.option_context("display.max_rows", None, "display.width", 160):
+        if every:
+            print(shown.to_string(index=False, formatters=formats))
+            return
+        edges = pd.concat([shown.head(EDGE_ROWS), shown.tail(EDGE_ROWS)])
+        lines = edges.to_string(index=False, formatters=formats).splitlines()
+        hidden = len(shown) - 2 * EDGE_ROWS
+        print("\n".join(lines[:EDGE_ROWS + 1] + [f"... {hidden} rows not shown (sweep.print=all shows every row) ..."]
+                        + lines[EDGE_ROWS + 1:]))
+    print(f"{len(shown)} rows: " + ", ".join(f"{m} {n}" for m, n in shown["model"].value_counts().sort_index().items()))
+    if "passes" in shown.columns:
+        verdicts = shown["passes"].map({True: "pass", False: "fail"}).fillna("not assessed").value_counts()
+        print("verdicts: " + ", ".join(f"{n} {v}" for v, n in verdicts.items()))
 
 
 PANTOGRAPH_COLUMNS = ("pantograph_index", "pantograph", "start_m")
@@ -136,9 +167,7 @@ def sweep(cfg: dict, out: Path) -> pd.DataFrame:
     df = run_sweep(cfg, out)
     import pandas as pd  # loaded while the kernels ran (framework.execute.import_in_background)
 
-    shown = _with_pantographs(df)
-    with pd.option_context("display.max_rows", 60, "display.width", 160):
-        print(shown[_table_columns(shown, cfg)].to_string(index=False, float_format=lambda v: f"{v:.2f}"))
+    print_table(_with_pantographs(df), cfg)
     cases = df["case_id"].nunique() if "case_id" in df else len(df)
     rows = f", {len(df)} rows" if len(df) != cases else ""
     print(f"wrote {out / 'sweep.parquet'} ({cases} cases{rows}); store: {cfg['store']['path']}")

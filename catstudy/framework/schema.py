@@ -181,8 +181,13 @@ class StoreConf:
     path: str = "results"
     timeseries: bool = False  # also store time series, keyed by case_id
     write: bool = True
-    figures: bool = True  # FE sweeps: one figure per case in the run directory
+    figures: Any = 2  # FE sweeps: figures of this many cases, spread over the sweep (first and last), in the run directory; all | none
     flush_seconds: float = 5.0  # results are written at least this often (what a kill can lose)
+
+
+@dataclass
+class SweepConf:
+    print: str = "summary"  # the table a sweep prints: summary (all rows up to 40, else the first and last with counts) | all
 
 
 @dataclass
@@ -249,6 +254,7 @@ class Config:
     simulation: SimulationConf = field(default_factory=SimulationConf)
     parallel: ParallelConf = field(default_factory=ParallelConf)
     store: StoreConf = field(default_factory=StoreConf)
+    sweep: SweepConf = field(default_factory=SweepConf)
     report: ReportConf = field(default_factory=ReportConf)
     optimize: OptimizeConf = field(default_factory=OptimizeConf)
 

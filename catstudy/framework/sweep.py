@@ -9,6 +9,7 @@ import time
 from pathlib import Path
 from typing import TYPE_CHECKING
 
+from ..errors import ParameterError
 from ..models import RunContext, family_of
 from . import grid
 from .execute import Runner, SweepInterrupted, chunks, execute, import_in_background
@@ -144,6 +145,7 @@ class _Writer:
 def run_sweep(cfg: dict, out_dir: Path | None = None) -> pd.DataFrame:
     """Run (or resume) a sweep; returns one row per case of this sweep."""
     memos: dict = {}
+    check_output(cfg)
     return run_cases(prepare(cfg, memos), cfg, out_dir, memos)
 
 
@@ -151,6 +153,7 @@ def run_cases(cases: list[dict], cfg: dict, out_dir: Path | None = None, memos: 
     """Run (or resume) validated cases (:func:`prepare`, :func:`identify`) with the store,
     parallel and assessment settings of ``cfg``; one row per case (per pantograph).
     ``memos``: the families' memos of their validation (:func:`prepare`)."""
+    check_output(cfg)
     store_cfg = cfg.get("store", {})
     want_ts = bool(store_cfg.get("timeseries", False))
     store = Store(store_cfg.get("path", "results")) if store_cfg.get("write", True) else None
@@ -162,7 +165,8 @@ def run_cases(cases: list[dict], cfg: dict, out_dir: Path | None = None, memos: 
     prov = code_provenance()
     for c in todo:
         c["provenance"] = prov
-        if out_dir is not None and family_of(c).sweep_figures and store_cfg.get("figures", True):
+    if out_dir is not None:
+        for c in drawn(todo, figure_count(store_cfg.get("figures", FIGURES_DEFAULT))):
             c["figure_dir"] = str(Path(out_dir) / "figures")
     par = cfg.get("parallel", {})
     runner = Runner(context_for(store, bool(par.get("progress", True))))
@@ -189,6 +193,43 @@ def run_cases(cases: list[dict], cfg: dict, out_dir: Path | None = None, memos: 
     if interrupted:
         raise SweepInterrupted(writer.saved)
     return _result_table(cases, store, writer, out_dir, cfg)
+
+
+FIGURES_DEFAULT = 2  #: store.figures: a sweep draws the figures of this many of its cases unless told otherwise
+
+
+def figure_count(value) -> int | None:
+    """The number of cases ``store.figures`` asks a sweep to draw (None: every case);
+    ParameterError for anything but all/none, true/false or a count >= 0."""
+    if value is True or value == "all":
+        return None
+    if value is False or value is None or value == "none":
+        return 0
+    if isinstance(value, int) and value >= 0:
+        return value
+    raise ParameterError("store.figures", value, "must be all, none or the number of cases to draw (e.g. 2: the "
+                                                 "first and the last)")
+
+
+def drawn(cases: list[dict], count: int | None) -> list[dict]:
+    """The cases of a family that draws per case (FE) whose figures a sweep draws: all, or
+    ``count`` of them spread evenly over the sweep's order (first and last included)."""
+    drawable = [c for c in cases if family_of(c).sweep_figures]
+    if count is None or count >= len(drawable):
+        return drawable
+    if count == 0:
+        return []
+    import numpy as np
+
+    return [drawable[i] for i in np.unique(np.linspace(0, len(drawable) - 1, count).round().astype(int))]
+
+
+def check_output(cfg: dict) -> None:
+    """What a sweep writes and prints (store.figures, sweep.print), before any work."""
+    figure_count(cfg.get("store", {}).get("figures", FIGURES_DEFAULT))
+    shown = (cfg.get("sweep") or {}).get("print", "summary")
+    if shown not in ("summary", "all"):
+        raise ParameterError("sweep.print", shown, "must be summary or all")
 
 
 def grid_steps(case: dict) -> float:

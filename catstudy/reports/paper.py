@@ -33,8 +33,8 @@ from .. import claims as analysis
 from .. import plotting as plots
 from ..framework.execute import Runner
 from ..framework.provenance import code_provenance
-from ..framework.store import atomic_write_text, load, load_timeseries
-from ..framework.sweep import prepare, run_sweep
+from ..framework.store import Store, atomic_write_text, load, load_timeseries
+from ..framework.sweep import context_for, prepare, run_sweep
 from ..models import oned
 
 PAIRS = [("SSWC", 5, 6), ("NSNC", 7, 8), ("NSWC", 9, 10)]
@@ -130,8 +130,9 @@ def _stiffness(sweep_cfg):
     """Nonsmooth table of the sweep's catenary (as the sweep computes it), its Eq. 10 fit
     and their summary."""
     case = next(c for c in prepare(dict(sweep_cfg, models=["NSNC"], speeds_kmh=sweep_cfg["speeds_kmh"][:1])))
-    runner = Runner()
+    runner = Runner(context_for(Store(sweep_cfg["store"]["path"]), progress=False))  # the table the sweeps keep
     runner.prepare([case])
+    runner.warm_up([case])  # a table computed here is kept for the sweeps
     table = next(iter(oned.stiffness_tables(runner.context).values()))
     smooth = SmoothStiffness.from_table(table)
     return table, smooth, analysis.stiffness_summary(table, smooth)

@@ -39,6 +39,7 @@ from ...catenary.fe.model import CONTACT, dof
 from ...errors import ParameterError
 from .contact import FORCE_TOL
 from .initial import static_start
+from .step import copy, hermite, next_slack_set, pantograph_free, pantograph_update, solve_small, unit_vector
 
 PENETRATION_TOL = 1e-14  #: [m] a free head above the wire by more than this is in contact
 
@@ -84,43 +85,6 @@ def _band_matvec2(A, x, B, z, scale, y):
             a, c = A[i, k], scale * B[i, k]
             y[i] += a * x[i - k] + c * z[i - k]
             y[i - k] += a * x[i] + c * z[i]
-
-
-@njit(cache=True)
-def _solve_small(A, b):
-    """Gaussian elimination with partial pivoting of a small dense system (in place)."""
-    n = b.size
-    for k in range(n):
-        p = k
-        for i in range(k + 1, n):
-            if abs(A[i, k]) > abs(A[p, k]):
-                p = i
-        if p != k:
-            for c in range(n):
-                A[k, c], A[p, c] = A[p, c], A[k, c]
-            b[k], b[p] = b[p], b[k]
-        for i in range(k + 1, n):
-            r = A[i, k] / A[k, k]
-            for c in range(k, n):
-                A[i, c] -= r * A[k, c]
-            b[i] -= r * b[k]
-    x = np.empty(n)
-    for k in range(n - 1, -1, -1):
-        s = b[k]
-        for c in range(k + 1, n):
-            s -= A[k, c] * x[c]
-        x[k] = s / A[k, k]
-    return x
-
-
-@njit(cache=True)
-def _hermite(xi, l):
-    N = np.empty(4)
-    N[0] = 1 - 3 * xi**2 + 2 * xi**3
-    N[1] = l * (xi - 2 * xi**2 + xi**3)
-    N[2] = 3 * xi**2 - 2 * xi**3
-    N[3] = l * (xi**3 - xi**2)
-    return N
 
 
 @njit(cache=True)
@@ -305,7 +269,7 @@ def _head_response(j, e, N, cw_code, cw_seg, cw_row, seg_type, seg_offset, seg_b
         zvec[i] = 0.0
     for a in range(hnp[j]):
         zvec[pidx[j, a]] += zval[j, a]
-    Uj[j] = _band_solve(Sig, zvec)
+    copy(_band_solve(Sig, zvec), Uj[j])
 
 
 @njit(cache=True)
@@ -330,12 +294,12 @@ def _head_interface_response(j, Sig, hnp, pidx, zval, col_idx, cols, zvec, Uj):
         for b in range(col_idx.shape[1]):  # a slot whose dof the head no longer loads
             held = col_idx[j, b]
             if held < 0 or _slot_of(pidx[j, :n], held) < 0:
-                zvec[:] = 0.0
-                zvec[i] = 1.0
-                cols[j, b] = _band_solve(Sig, zvec)
+                unit_vector(zvec, i)
+                copy(_band_solve(Sig, zvec), cols[j, b])
                 col_idx[j, b] = i
                 break
-    Uj[j] = 0.0
+    for i in range(Uj.shape[1]):
+        Uj[j, i] = 0.0
     for a in range(n):
         c = cols[j, _slot_of(col_idx[j], pidx[j, a])]
         z = zval[j, a]
@@ -381,7 +345,7 @@ def _flexibility(Sig, positions, x_nodes, cw_code, cw_seg, cw_row, seg_type, seg
     for j in range(P):
         e = min(max(np.searchsorted(x_nodes, positions[j], side="right") - 1, 0), n_nodes - 2)
         l = x_nodes[e + 1] - x_nodes[e]
-        N = _hermite((positions[j] - x_nodes[e]) / l, l)
+        N = hermite((positions[j] - x_nodes[e]) / l, l)
         _head_response(j, e, N, cw_code, cw_seg, cw_row, seg_type, seg_offset, seg_bnd, type_phi, type_psi, type_meb,
                        Dinv, cM, Sig, hseg, hni, hnp, irow, ival, pidx, pval, zval, b_eta, Uj, dir_idx, dir_val, zvec)
     for j in range(P):
@@ -391,12 +355,34 @@ def _flexibility(Sig, positions, x_nodes, cw_code, cw_seg, cw_row, seg_type, seg
         for s in range(dm.size):
             Gd[j, s] = Uj[j, dm[s]] - Uj[j, dc[s]]
     for s in range(dm.size):
-        zvec[:] = 0.0
-        zvec[dm[s]] += 1.0
+        unit_vector(zvec, dm[s])
         zvec[dc[s]] -= 1.0
         w = _band_solve(Sig, zvec)
         for t in range(dm.size):
             Ud[t, s] = w[dm[t]] - w[dc[t]]
+
+
+@njit(cache=True)
+def _padded_slots(seg_bnd, nB):
+    """The substructures' interface slots, an absent one (-1) pointing at the padding index nB."""
+    out = np.empty_like(seg_bnd)
+    for g in range(seg_bnd.shape[0]):
+        for sl in range(seg_bnd.shape[1]):
+            out[g, sl] = seg_bnd[g, sl] if seg_bnd[g, sl] >= 0 else nB
+    return out
+
+
+@njit(cache=True)
+def _slot_major(type_meb):
+    """type_meb (types, modes, slots) as (types, slots, modes) (loops, not np.transpose: a
+    fraction of the compile time)."""
+    T, K, B = type_meb.shape
+    out = np.empty((T, B, K))
+    for t in range(T):
+        for k in range(K):
+            for b in range(B):
+                out[t, b, k] = type_meb[t, k, b]
+    return out
 
 
 @njit(cache=True)
@@ -422,8 +408,8 @@ def _kernel(Sig, KBB, MBB, seg_type, seg_offset, seg_bnd, type_phi, type_psi, ty
     q, qd, qdd = q_init.copy(), np.zeros((P, nq)), np.zeros((P, nq))
     ytB, y2B, hB = np.zeros(nB + 1), np.zeros(nB), np.zeros(nB)
     zf, xBp = np.zeros(nB + 1), np.zeros(nB + 1)  # padded: index nB collects the absent boundary slots
-    bnd = np.where(seg_bnd >= 0, seg_bnd, nB)
-    type_mbe = np.ascontiguousarray(np.transpose(type_meb, (0, 2, 1)))
+    bnd = _padded_slots(seg_bnd, nB)
+    type_mbe = _slot_major(type_meb)
     loc_in, loc_x, loc_out = np.zeros(nbs), np.zeros(nbs), np.zeros(nbs)
     h_eta = np.zeros(nm)
     n_nodes = x_nodes.size
@@ -465,6 +451,7 @@ def _kernel(Sig, KBB, MBB, seg_type, seg_offset, seg_bnd, type_phi, type_psi, ty
                 cM, a0, a1, a2, alpha, beta, dt, loc_in, loc_x, loc_out)
     active = np.ones(P, np.bool_)
     slack = slack_init.copy()
+    new_slack = slack_init.copy()
     prev_slack = slack.copy()
     for j in range(P):
         f_out[0, j] = f_init[j]
@@ -490,7 +477,7 @@ def _kernel(Sig, KBB, MBB, seg_type, seg_offset, seg_bnd, type_phi, type_psi, ty
                 e += 1
             el[j] = e
             l = x_nodes[e + 1] - x_nodes[e]
-            N = _hermite((xp - x_nodes[e]) / l, l)
+            N = hermite((xp - x_nodes[e]) / l, l)
             ws[j] = (N[0] * us_cw[2 * e] + N[1] * us_cw[2 * e + 1] + N[2] * us_cw[2 * e + 2] + N[3] * us_cw[2 * e + 3]
                      + wire_offset[step, j])
             _head_load(j, e, N, cw_code, cw_seg, cw_row, seg_type, seg_offset, seg_bnd, type_phi, type_psi,
@@ -521,9 +508,7 @@ def _kernel(Sig, KBB, MBB, seg_type, seg_offset, seg_bnd, type_phi, type_psi, ty
             d0[s] = xBf[dm[s]] - xBf[dc[s]]
             g0[s] = T0[s] - beta * kd[s] * (a1 * (xB[dm[s]] - xB[dc[s]]) + vB[dm[s]] - vB[dc[s]])
         for j in range(P):  # pantograph free response and compliance
-            r = Mp[j] @ (a0 * q[j] + a2 * qd[j] + qdd[j]) + Cp[j] @ (a1 * q[j] + qd[j])
-            r[0] += F0[j]
-            qfree[j] = Binv[j] @ r
+            pantograph_free(Mp[j], Cp[j], Binv[j], F0[j], q[j], qd[j], qdd[j], a0, a1, a2, qfree[j])
             hp[j] = Binv[j, 0, 0]
             dp[j] = z0[j] + qfree[j, 0] - ws[j]
         # slack set and contact set inside the step
@@ -538,7 +523,7 @@ def _kernel(Sig, KBB, MBB, seg_type, seg_offset, seg_bnd, type_phi, type_psi, ty
                         zvec[i] = 0.0
                     zvec[dm[s]] += 1.0
                     zvec[dc[s]] -= 1.0
-                    Wd[s] = _band_solve(Sig, zvec)
+                    copy(_band_solve(Sig, zvec), Wd[s])
                     wd_done[s] = True
             n = P + ns
             settled = False
@@ -565,7 +550,7 @@ def _kernel(Sig, KBB, MBB, seg_type, seg_offset, seg_bnd, type_phi, type_psi, ty
                         su = S[uu]
                         A[rr, P + uu] -= kdp[s] * (Wd[su, dm[s]] - Wd[su, dc[s]])
                     rhs[rr] = g0[s] + kdp[s] * d0[s]
-                sol = _solve_small(A, rhs)
+                sol = solve_small(A, rhs)
                 changed = False
                 for j in range(P):
                     if active[j] and sol[j] < 0:
@@ -591,12 +576,11 @@ def _kernel(Sig, KBB, MBB, seg_type, seg_offset, seg_bnd, type_phi, type_psi, ty
                     su = S[tt]
                     dl += (Wd[su, dm[s]] - Wd[su, dc[s]]) * sol[P + tt]
                 tension[s] = g0[s] + kdp[s] * dl
-            new_slack = tension_only & (tension < 0)
-            if np.array_equal(new_slack, slack):
+            if next_slack_set(tension_only, tension, slack, new_slack):
                 resolved = settled
                 break
             if it < slack_cap - 1:
-                slack = new_slack
+                copy(new_slack, slack)
         # unresolved: the last solution is kept, with the slack set it was solved with
         unresolved_out[step] = not resolved
         for j in range(P):
@@ -622,10 +606,7 @@ def _kernel(Sig, KBB, MBB, seg_type, seg_offset, seg_bnd, type_phi, type_psi, ty
         _modal_pass(True, seg_type, seg_offset, bnd, type_meb, type_mbe, lam, Dinv, eta, etad, etadd, h_eta, xBp, ytB, zf,
                     cM, a0, a1, a2, alpha, beta, dt, loc_in, loc_x, loc_out)
         for j in range(P):
-            qn = qfree[j] - Binv[j, :, 0] * f[j]
-            qa = a0 * (qn - q[j]) - a2 * qd[j] - qdd[j]
-            qd[j] = qd[j] + 0.5 * dt * (qdd[j] + qa)
-            q[j], qdd[j] = qn, qa
+            pantograph_update(qfree[j], Binv[j], f[j], a0, a2, dt, q[j], qd[j], qdd[j])
         # records and the consistency of the accepted step
         consistent = True
         for j in range(P):

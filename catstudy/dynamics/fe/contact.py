@@ -11,6 +11,8 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
+from .step import solve_small
+
 #: a contact force below -FORCE_TOL [N] in contact, or a free head's penetration beyond what
 #: a force of FORCE_TOL would close, makes a step inconsistent: 1 mN is 1e-5 of the static
 #: uplift, below anything the statistics resolve, and far above the rounding of the solves
@@ -42,19 +44,28 @@ def solve_contact(A, d, compliance, active, max_iterations):
     f = np.zeros(n)
     for _ in range(max_iterations):
         idx = np.flatnonzero(active)
-        f[:] = 0.0
-        if idx.size:
-            S = A[idx][:, idx].copy()
-            for i in range(idx.size):
-                S[i, i] += compliance
-            f[idx] = np.linalg.solve(S, d[idx])
-        p = d - A @ f
+        m = idx.size
+        for j in range(n):
+            f[j] = 0.0
+        if m:
+            S, r = np.empty((m, m)), np.empty(m)
+            for a in range(m):
+                for b in range(m):
+                    S[a, b] = A[idx[a], idx[b]]
+                S[a, a] += compliance
+                r[a] = d[idx[a]]
+            x = solve_small(S, r)
+            for a in range(m):
+                f[idx[a]] = x[a]
         changed = False
         for j in range(n):
+            p = d[j]
+            for k in range(n):
+                p -= A[j, k] * f[k]
             if active[j] and f[j] < 0:
                 active[j] = False
                 changed = True
-            elif not active[j] and p[j] > 1e-14:
+            elif not active[j] and p > 1e-14:
                 active[j] = True
                 changed = True
         if not changed:

@@ -23,43 +23,7 @@ from ...catenary.fe.modal import modal_basis
 from .contact import FORCE_TOL, default_contact_iterations
 from .droppers import default_slack_iterations
 from .initial import static_start
-
-
-@njit(cache=True)
-def _hermite(xi, l):
-    N = np.empty(4)
-    N[0] = 1 - 3 * xi**2 + 2 * xi**3
-    N[1] = l * (xi - 2 * xi**2 + xi**3)
-    N[2] = 3 * xi**2 - 2 * xi**3
-    N[3] = l * (xi**3 - xi**2)
-    return N
-
-
-@njit(cache=True)
-def _solve_small(A, b):
-    """Gaussian elimination with partial pivoting of a small dense system (in place)."""
-    n = b.size
-    for k in range(n):
-        p = k
-        for i in range(k + 1, n):
-            if abs(A[i, k]) > abs(A[p, k]):
-                p = i
-        if p != k:
-            for c in range(n):
-                A[k, c], A[p, c] = A[p, c], A[k, c]
-            b[k], b[p] = b[p], b[k]
-        for i in range(k + 1, n):
-            r = A[i, k] / A[k, k]
-            for c in range(k, n):
-                A[i, c] -= r * A[k, c]
-            b[i] -= r * b[k]
-    x = np.empty(n)
-    for k in range(n - 1, -1, -1):
-        s = b[k]
-        for c in range(k + 1, n):
-            s -= A[k, c] * x[c]
-        x[k] = s / A[k, k]
-    return x
+from .step import copy, hermite, next_slack_set, pantograph_free, pantograph_update, solve_small
 
 
 @njit(cache=True)
@@ -85,6 +49,7 @@ def _kernel(lam, cdamp, phi_cw, phi_d, phi_d32, R_blocks, ZRt, H_dd, ZmRt, Hm_dd
         el[j] = min(max(np.searchsorted(x_nodes, pos[j], side="right") - 1, 0), n_nodes - 2)
     active = np.ones(P, np.bool_)
     slack = slack_init.copy()
+    new_slack = slack_init.copy()
     prev_slack = slack.copy()
     phi_sol = np.zeros(P)
     S = np.zeros(0, np.int64)
@@ -116,7 +81,7 @@ def _kernel(lam, cdamp, phi_cw, phi_d, phi_d32, R_blocks, ZRt, H_dd, ZmRt, Hm_dd
                 e += 1
             el[j] = e
             l = x_nodes[e + 1] - x_nodes[e]
-            N = _hermite((xp - x_nodes[e]) / l, l)
+            N = hermite((xp - x_nodes[e]) / l, l)
             Ns[j] = N
             r0, r1, r2, r3 = phi_cw[2 * e], phi_cw[2 * e + 1], phi_cw[2 * e + 2], phi_cw[2 * e + 3]
             for i in range(m):
@@ -156,9 +121,7 @@ def _kernel(lam, cdamp, phi_cw, phi_d, phi_d32, R_blocks, ZRt, H_dd, ZmRt, Hm_dd
         else:
             d0 = (phi_d32 @ eta0.astype(np.float32)).astype(np.float64)
         for j in range(P):  # pantograph free response and compliance
-            r = Mp[j] @ (a0 * q[j] + a2 * qd[j] + qdd[j]) + Cp[j] @ (a1 * q[j] + qd[j])
-            r[0] += F0[j]
-            qfree[j] = Binv[j] @ r
+            pantograph_free(Mp[j], Cp[j], Binv[j], F0[j], q[j], qd[j], qdd[j], a0, a1, a2, qfree[j])
             hp[j] = Binv[j, 0, 0]
             dp[j] = z0[j] + qfree[j, 0] - ws[j] - wire_offset[step, j]
         # slack set and contact set inside the step
@@ -193,7 +156,7 @@ def _kernel(lam, cdamp, phi_cw, phi_d, phi_d32, R_blocks, ZRt, H_dd, ZmRt, Hm_dd
                     for uu in range(ns):
                         A[r_, P + uu] -= kd[s] * H_dd[s, S[uu]] + ca * Hm_dd[s, S[uu]]
                     rhs[r_] = T0[s] + kd[s] * d0[s] + cd[s] * (a1 * d0[s] - hist[s])
-                phi_sol = _solve_small(A, rhs)
+                phi_sol = solve_small(A, rhs)
                 changed = False
                 for j in range(P):
                     fj = phi_sol[j]
@@ -225,12 +188,11 @@ def _kernel(lam, cdamp, phi_cw, phi_d, phi_d32, R_blocks, ZRt, H_dd, ZmRt, Hm_dd
                 for tt in range(ns):
                     dm += Hm_dd[S[tt]] * phi_sol[P + tt]
                 tension += cd * (a1 * dm - hist)
-            new_slack = tension_only & (tension < 0)
-            if np.array_equal(new_slack, slack):
+            if next_slack_set(tension_only, tension, slack, new_slack):
                 resolved = True
                 break
             if it < slack_cap - 1:
-                slack = new_slack
+                copy(new_slack, slack)
         # unresolved: keep the last solution and the set it was solved with
         unresolved_out[step] = not (resolved and settled)
         bad = False
@@ -253,10 +215,7 @@ def _kernel(lam, cdamp, phi_cw, phi_d, phi_d32, R_blocks, ZRt, H_dd, ZmRt, Hm_dd
             eta[i], etadd[i] = en, an
             upl += phi_mon[i] * en
         for j in range(P):
-            qn = qfree[j] - Binv[j, :, 0] * f[j]
-            qa = a0 * (qn - q[j]) - a2 * qd[j] - qdd[j]
-            qd[j] = qd[j] + 0.5 * dt * (qdd[j] + qa)
-            q[j], qdd[j] = qn, qa
+            pantograph_update(qfree[j], Binv[j], f[j], a0, a2, dt, q[j], qd[j], qdd[j])
         # records
         for j in range(P):
             y = y0[j]
