@@ -11,6 +11,21 @@ renamed, so a killed run never leaves a broken file; orphaned temporary files ar
 Files are never rewritten, so concurrent jobs (Hydra multirun) never clobber each other.
 A part file that cannot be read is moved to ``quarantine/`` with one warning naming it;
 the cases it held are missing from then on and a rerun computes them again.
+
+Compaction (:mod:`.compaction`, ``catstudy store compact``; a sweep compacts its partition
+when it holds more than ``AUTO_COMPACT_PARTS`` part files) merges the small part files of a
+partition into ``compact-<uuid>.parquet`` files of up to ``COMPACT_ROWS`` rows. A compacted
+file names the files it replaces in its Parquet key-value metadata (``REPLACES_KEY``); from
+the instant it is renamed into place, readers skip those files, which are removed after.
+A reader lists and reads the files of a partition as one snapshot: a file that vanishes
+while it is read (compacted or quarantined meanwhile) makes it list and read again, so no
+row is served twice or missed.
+
+Reading: :meth:`Store.load` (``columns=[...]`` reads only those columns, plus the key
+columns it deduplicates on; ``experiment``/``model`` read only those partition folders),
+:func:`load` (the same with column-equality filters), :meth:`Store.summary` (reads four
+small columns), :meth:`Store.verify` (decodes every row group, one at a time),
+:meth:`Store.read_part` (one file, or None when it was unreadable and is quarantined).
 """
 from __future__ import annotations
 
@@ -28,6 +43,9 @@ if TYPE_CHECKING:
 
 TMP_SUFFIX = ".tmp"
 ORPHAN_AGE_S = 3600.0  # a temporary file older than this belongs to a dead writer
+COMPACT_PREFIX = "compact-"
+REPLACES_KEY = b"catstudy.replaces"  #: a compacted file's metadata: JSON list of the file names it replaces
+SNAPSHOT_TRIES = 20  # listings a reader tries before giving up (each one lost to a concurrent compaction)
 
 
 def _fsync_dir(folder: Path) -> None:
@@ -71,6 +89,37 @@ def _partition(root: Path, table: str, experiment: str, model: str) -> Path:
 
 def _experiment_of(f: Path) -> str:
     return f.parent.parent.name.split("=", 1)[1]
+
+
+def _model_of(f: Path) -> str:
+    return f.parent.name.split("=", 1)[1]
+
+
+def replaced_names(f: Path) -> list[str]:
+    """The names of the files (in its folder) that the compacted file ``f`` replaces."""
+    import json
+
+    import pyarrow.parquet as pq
+
+    meta = pq.read_schema(f).metadata or {}
+    return json.loads(meta.get(REPLACES_KEY, b"[]"))
+
+
+def _live(files: list[Path]) -> list[Path]:
+    """``files`` less those a compacted file among them replaces (a compaction killed
+    between its rename and the removal of its parts leaves them behind)."""
+    replaced = set()
+    for f in files:
+        if f.name.startswith(COMPACT_PREFIX):
+            try:
+                replaced.update(f.parent / n for n in replaced_names(f))
+            except Exception:  # noqa: BLE001 - a damaged compacted file replaces nothing; reading it quarantines it
+                pass
+    return [f for f in files if f not in replaced]
+
+
+class Vanished(Exception):
+    """A listed file disappeared before it was read (compacted or quarantined meanwhile)."""
 
 
 class Store:
@@ -131,7 +180,8 @@ class Store:
         self.remove_orphans(base)
         exp = f"experiment={experiment}" if experiment is not None else "experiment=*"
         mod = f"model={model}" if model is not None else "model=*"
-        return sorted(p for p in base.glob(f"{exp}/{mod}/*.parquet") if not p.name.startswith("."))
+        files = sorted(p for p in base.glob(f"{exp}/{mod}/*.parquet") if not p.name.startswith("."))
+        return _live(files) if table == "cases" else files
 
     def remove_orphans(self, base: Path) -> int:
         """Delete temporary files left by writers that died (older than ORPHAN_AGE_S)."""
@@ -154,80 +204,143 @@ class Store:
         return dest
 
     def read_part(self, f: Path, columns=None) -> pd.DataFrame | None:
-        """One part file, or None after quarantining it when it cannot be read."""
-        import pandas as pd
-
+        """One part file (``columns``: those of them it has), or None after quarantining it
+        when it cannot be read (or when it vanished meanwhile)."""
         try:
-            return pd.read_parquet(f, columns=columns)
+            return self.read_checked(f, lambda f: _read_frame(f, columns))
+        except Vanished:
+            return None
+
+    def read_checked(self, f: Path, read):
+        """``read(f)``; None after quarantining ``f`` when it cannot be read; raises
+        :class:`Vanished` when ``f`` is gone."""
+        try:
+            return read(f)
         except Exception as e:  # noqa: BLE001 - pyarrow raises several types for damaged files
-            if not f.exists():  # moved by a concurrent reader
-                return None
+            if not f.exists():  # compacted, or moved by a concurrent reader
+                raise Vanished(f) from e
             self.quarantine(f, e)
             return None
 
+    def snapshot(self, read, table: str = "cases", experiment: str | None = None, model: str | None = None) -> list:
+        """``read(f)`` of every live file, from one listing in which none vanished before it
+        was read (None results, from quarantined files, left out)."""
+        for _ in range(SNAPSHOT_TRIES):
+            try:
+                return [r for f in self.part_files(table, experiment, model)
+                        if (r := self.read_checked(f, read)) is not None]
+            except Vanished:
+                continue
+        raise RuntimeError(f"the files of {self.path / table} kept changing while being read "
+                           f"({SNAPSHOT_TRIES} listings)")
+
     def case_ids(self, experiment: str | None = None) -> set:
         ids = set()
-        for f in self.part_files(experiment=experiment):
-            df = self.read_part(f, columns=["case_id"])
-            if df is not None:
-                ids.update(df["case_id"])
+        for df in self.snapshot(lambda f: _read_frame(f, ["case_id"]), experiment=experiment):
+            ids.update(df["case_id"])
         return ids
 
     def has_timeseries(self, case_id: str) -> bool:
         return any((self.path / "timeseries").glob(f"experiment=*/model=*/{case_id}.parquet"))
 
-    def load(self, experiment: str | None = None, model: str | None = None) -> pd.DataFrame:
+    def load(self, experiment: str | None = None, model: str | None = None, columns=None) -> pd.DataFrame:
+        """The rows (first of each (experiment, case_id, pantograph_index)) of the partitions
+        named (all by default). ``columns``: only these (those the store has), read from the
+        files alone; the key columns are read too, for the deduplication, and then dropped
+        unless asked for."""
         import pandas as pd
 
-        frames = [df for f in self.part_files(experiment=experiment, model=model)
-                  if (df := self.read_part(f)) is not None]
+        wanted = None if columns is None else list(dict.fromkeys(columns))
+        read = None if wanted is None else list(dict.fromkeys([*KEY_COLUMNS, *wanted]))
+        frames = self.snapshot(lambda f: _read_frame(f, read), experiment=experiment, model=model)
         if not frames:
             return pd.DataFrame()
-        return one_row_each(pd.concat(frames, ignore_index=True))
+        df = one_row_each(pd.concat(frames, ignore_index=True) if len(frames) > 1 else frames[0])
+        return df if wanted is None else df[[c for c in wanted if c in df.columns]]
 
     def summary(self) -> pd.DataFrame:
-        """Experiments with their row counts, models and physics versions."""
+        """Experiments with their row counts (distinct cases, per pantograph), models,
+        physics versions and the time of the last row (``last_run_utc``); reads four small
+        columns of each file, not the rows."""
         import pandas as pd
 
-        df = self.load()
-        if df.empty:
-            return pd.DataFrame(columns=["experiment", "rows", "models", "physics_versions"])
-        if "physics_version" not in df.columns:
-            df["physics_version"] = "(none)"
+        def read(f):
+            df = _read_frame(f, [*KEY_COLUMNS, "physics_version", "finished_at_utc"])
+            return df.assign(experiment=_experiment_of(f), model=_model_of(f))
+
+        frames = self.snapshot(read)
+        if not frames:
+            return pd.DataFrame(columns=["experiment", "rows", "models", "physics_versions", "last_run_utc"])
+        df = one_row_each(pd.concat(frames, ignore_index=True))
+        for col in ("physics_version", "finished_at_utc"):
+            df[col] = df[col].fillna("(none)") if col in df else "(none)"
         g = df.groupby("experiment")
         return pd.DataFrame({"rows": g.size(), "models": g["model"].agg(lambda s: ",".join(sorted(set(s)))),
-                             "physics_versions": g["physics_version"].agg(
-                                 lambda s: ",".join(sorted(set(s.fillna("(none)")))))}).reset_index()
+                             "physics_versions": g["physics_version"].agg(lambda s: ",".join(sorted(set(s)))),
+                             "last_run_utc": g["finished_at_utc"].max()}).reset_index()
 
     def verify(self) -> tuple[int, list[Path]]:
-        """Read every part and time-series file; (files read, files quarantined)."""
+        """Decode every part and time-series file, one row group at a time (memory bounded
+        by a row group); (files read, files quarantined)."""
         bad, n = [], 0
         for table in ("cases", "timeseries"):
             for f in self.part_files(table):
                 n += 1
-                if self.read_part(f) is None and not f.exists():
+                try:
+                    self.read_checked(f, _decode_row_groups)
+                except Vanished:
+                    continue
+                if not f.exists():
                     bad.append(f)
         return n, bad
 
 
+KEY_COLUMNS = ("experiment", "case_id", "pantograph_index")  #: a row is the first of its key (those present)
+
+
+def _read_frame(f: Path, columns=None) -> pd.DataFrame:
+    """A parquet file as pandas; ``columns``: only those of them the file has."""
+    import pandas as pd
+
+    if columns is not None:
+        import pyarrow.parquet as pq
+
+        have = set(pq.read_schema(f).names)
+        columns = [c for c in columns if c in have]
+    return pd.read_parquet(f, columns=columns)
+
+
+def _decode_row_groups(f: Path) -> int:
+    import pyarrow.parquet as pq
+
+    with pq.ParquetFile(f) as pf:
+        for i in range(pf.num_row_groups):
+            pf.read_row_group(i)
+        return pf.metadata.num_rows
+
+
 def one_row_each(df: pd.DataFrame) -> pd.DataFrame:
     """The first row of each (experiment, case, pantograph) of a concatenation of parts."""
-    key = ["experiment", "case_id"] + (["pantograph_index"] if "pantograph_index" in df else [])
+    key = [c for c in KEY_COLUMNS if c in df]
     return df.drop_duplicates(key).reset_index(drop=True)
 
 
-def load(path, **filters) -> pd.DataFrame:
+def load(path, columns=None, **filters) -> pd.DataFrame:
     """All stored cases under ``path``, optionally filtered by column equality
-    (a list or tuple value means "any of"); deduplicated on (experiment, case_id)."""
+    (a list or tuple value means "any of"); deduplicated on (experiment, case_id).
+    ``columns``: only these (and the filtered ones), read from the files alone."""
     exp = filters["experiment"] if isinstance(filters.get("experiment"), str) else None
     model = filters["model"] if isinstance(filters.get("model"), str) else None
-    df = Store(path).load(experiment=exp, model=model)
+    read = None if columns is None else [*columns, *filters]
+    df = Store(path).load(experiment=exp, model=model, columns=read)
     if df.empty:
         return df
     for key, value in filters.items():
         if key not in df.columns:
             raise KeyError(f"filter {key!r}: no such column in the store at {path}")
         df = df[df[key].isin(value if isinstance(value, (list, tuple, set)) else [value])]
+    if columns is not None:
+        df = df[[c for c in dict.fromkeys(columns) if c in df.columns]]
     return df.reset_index(drop=True)
 
 

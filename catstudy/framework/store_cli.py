@@ -1,5 +1,6 @@
-"""``catstudy store [list|verify] [STORE_PATH]``: what a result store holds, and a check
-that reads every file of it (unreadable ones are quarantined)."""
+"""``catstudy store [list|verify|compact] [STORE_PATH]``: what a result store holds; a check
+that reads every file of it (unreadable ones are quarantined); the small part files of each
+partition merged into a few large ones (no row lost, safe to interrupt)."""
 from __future__ import annotations
 
 import argparse
@@ -12,7 +13,7 @@ from .store import Store
 
 def main(argv: list[str]) -> int:
     ap = argparse.ArgumentParser(prog="catstudy store", description=__doc__)
-    ap.add_argument("action", nargs="?", default="list", choices=["list", "verify"])
+    ap.add_argument("action", nargs="?", default="list", choices=["list", "verify", "compact"])
     ap.add_argument("path", nargs="?", default="results", help="the store folder (default: results)")
     a = ap.parse_args(argv)
     store = Store(a.path)
@@ -23,10 +24,25 @@ def main(argv: list[str]) -> int:
         n, bad = store.verify()
         print(f"{store.path}: {n} files read, {len(bad)} unreadable (moved to {store.path / 'quarantine'})")
         return 1 if bad else 0
+    if a.action == "compact":
+        return _compact(store)
     table = store.summary()
     if table.empty:
         print(f"{store.path}: no cases stored")
         return 0
     with pd.option_context("display.width", 160, "display.max_colwidth", 80, "display.max_rows", 200):
         print(table.to_string(index=False))
+    return 0
+
+
+def _compact(store: Store) -> int:
+    import time
+
+    from .compaction import compact
+
+    t0 = time.perf_counter()
+    done = compact(store)
+    for c in done:
+        print(f"{c.folder.relative_to(store.path)}: {c.files_in} files ({c.rows} rows) -> {c.files_out}")
+    print(f"{store.path}: {len(done)} partitions compacted in {time.perf_counter() - t0:.1f} s")
     return 0

@@ -188,7 +188,17 @@ def run_cases(cases: list[dict], cfg: dict, out_dir: Path | None = None, memos: 
             signal.signal(signal.SIGINT, previous)
     if interrupted:
         raise SweepInterrupted(writer.saved)
+    if store is not None and todo:
+        _compact_if_many(store, todo[0]["experiment"])
     return _result_table(cases, store, writer, out_dir, cfg)
+
+
+def _compact_if_many(store: Store, experiment: str) -> None:
+    from .compaction import compact_if_many
+
+    for c in compact_if_many(store, experiment):
+        print(f"store: {c.files_in} part files of {c.folder.relative_to(store.path)} compacted into {c.files_out}",
+              file=sys.stderr)
 
 
 def grid_steps(case: dict) -> float:
