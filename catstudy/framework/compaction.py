@@ -28,7 +28,7 @@ import uuid
 from dataclasses import dataclass
 from pathlib import Path
 
-from .store import COMPACT_PREFIX, REPLACES_KEY, TMP_SUFFIX, Store, Vanished, _fsync_dir, replaced_names
+from .store import COMPACT_PREFIX, REPLACES_KEY, TMP_SUFFIX, Store, Vanished, fsync_dir, replaced_names
 
 COMPACT_ROWS = 250_000  #: rows of a compacted file at most; a file with fewer than half is compacted again
 ROW_GROUP_ROWS = 32_768  #: rows per row group of a compacted file (what verify holds in memory at once)
@@ -132,7 +132,7 @@ def _merge(store: Store, folder: Path, files: list[Path]) -> Path:
         rename_into_place(tmp, folder / name)
     finally:
         tmp.unlink(missing_ok=True)
-    _fsync_dir(folder)
+    fsync_dir(folder)
     remove_replaced(folder, [f.name for f in kept])
     return folder / name
 
@@ -191,4 +191,4 @@ def remove_replaced(folder: Path, names: list[str]) -> None:
             (folder / n).unlink(missing_ok=True)
         except OSError:  # held open elsewhere (Windows): skipped by readers, removed by the next compaction
             pass
-    _fsync_dir(folder)
+    fsync_dir(folder)

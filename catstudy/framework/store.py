@@ -48,7 +48,7 @@ REPLACES_KEY = b"catstudy.replaces"  #: a compacted file's metadata: JSON list o
 SNAPSHOT_TRIES = 20  # listings a reader tries before giving up (each one lost to a concurrent compaction)
 
 
-def _fsync_dir(folder: Path) -> None:
+def fsync_dir(folder: Path) -> None:
     try:
         fd = os.open(folder, os.O_RDONLY)
     except OSError:
@@ -71,7 +71,7 @@ def _atomic_write(path: Path, write) -> Path:
     finally:
         if tmp.exists():
             tmp.unlink()
-    _fsync_dir(path.parent)
+    fsync_dir(path.parent)
     return path
 
 
@@ -260,24 +260,24 @@ class Store:
 
     def summary(self) -> pd.DataFrame:
         """Experiments with their row counts (distinct cases, per pantograph), models,
-        physics versions and the time of the last row (``last_run_utc``); reads four small
-        columns of each file, not the rows."""
+        physics versions and the time of the last row (``last_run_utc``); reads two small
+        columns of each file and its footer's statistics, not the rows."""
         import pandas as pd
+        import pyarrow as pa
+        import pyarrow.compute as pc
 
-        def read(f):
-            df = _read_frame(f, [*KEY_COLUMNS, "physics_version", "finished_at_utc"])
-            return df.assign(experiment=_experiment_of(f), model=_model_of(f))
-
-        frames = self.snapshot(read)
-        if not frames:
-            return pd.DataFrame(columns=["experiment", "rows", "models", "physics_versions", "last_run_utc"])
-        df = one_row_each(pd.concat(frames, ignore_index=True))
-        for col in ("physics_version", "finished_at_utc"):
-            df[col] = df[col].fillna("(none)") if col in df else "(none)"
-        g = df.groupby("experiment")
-        return pd.DataFrame({"rows": g.size(), "models": g["model"].agg(lambda s: ",".join(sorted(set(s)))),
-                             "physics_versions": g["physics_version"].agg(lambda s: ",".join(sorted(set(s)))),
-                             "last_run_utc": g["finished_at_utc"].max()}).reset_index()
+        by_experiment: dict = {}
+        for f, keys, versions, last in self.snapshot(_file_summary):
+            e = by_experiment.setdefault(_experiment_of(f), {"keys": [], "models": set(), "versions": set(), "last": []})
+            e["keys"].append(keys)
+            e["models"].add(_model_of(f))
+            e["versions"].update(versions)
+            e["last"].append(last)
+        return pd.DataFrame(
+            [{"experiment": exp, "rows": len(pc.unique(pa.chunked_array(e["keys"], pa.large_string()))),
+              "models": ",".join(sorted(e["models"])), "physics_versions": ",".join(sorted(e["versions"])),
+              "last_run_utc": max(e["last"])} for exp, e in sorted(by_experiment.items())],
+            columns=["experiment", "rows", "models", "physics_versions", "last_run_utc"])
 
     def verify(self) -> tuple[int, list[Path]]:
         """Decode every part and time-series file, one row group at a time (memory bounded
@@ -308,6 +308,38 @@ def _read_frame(f: Path, columns=None) -> pd.DataFrame:
         have = set(pq.read_schema(f).names)
         columns = [c for c in columns if c in have]
     return pd.read_parquet(f, columns=columns)
+
+
+def _file_summary(f: Path):
+    """(f, its rows' keys, its physics versions, its largest finished_at_utc), from the
+    key and physics_version columns and the footer's statistics of finished_at_utc."""
+    import pyarrow as pa
+    import pyarrow.compute as pc
+    import pyarrow.parquet as pq
+
+    with pq.ParquetFile(f) as pf:
+        names = pf.schema_arrow.names
+        table = pf.read(columns=[c for c in ("case_id", "pantograph_index", "physics_version") if c in names])
+        keys = table["case_id"].cast(pa.large_string())
+        if "pantograph_index" in names:
+            pantograph = table["pantograph_index"].cast(pa.large_string()).fill_null("")
+            keys = pc.binary_join_element_wise(keys, pantograph, ":")
+        versions = set(pc.unique(table["physics_version"]).to_pylist()) if "physics_version" in names else set()
+        last = _largest("finished_at_utc", pf) if "finished_at_utc" in names else None
+    return f, keys, {"(none)" if v is None else v for v in versions} or {"(none)"}, last or "(none)"
+
+
+def _largest(column: str, pf) -> str | None:
+    """The largest value of a string column: from the row groups' statistics, or read."""
+    import pyarrow.compute as pc
+
+    j, meta, tops = pf.schema_arrow.names.index(column), pf.metadata, []
+    for i in range(meta.num_row_groups):
+        stats = meta.row_group(i).column(j).statistics
+        if stats is None or not stats.has_min_max:
+            return pc.max(pf.read(columns=[column])[column]).as_py()
+        tops.append(stats.max)
+    return max(tops, default=None)
 
 
 def _decode_row_groups(f: Path) -> int:
