@@ -9,7 +9,7 @@ real experiment sits beside it. Then times, each measured once in this run:
 
   * ``catstudy store list`` (a fresh process, start-up included) on the 1000 parts and
     after compaction (goal <= 2 s), and Store.summary() in this process;
-  * the compaction (Store -> compaction.compact);
+  * ``catstudy store compact`` (a fresh process) and its peak RSS;
   * a load of 3 columns of the experiment (goal <= 3 s), before and after compaction;
   * a full load (every column) after compaction;
   * ``catstudy store verify`` (a fresh process) and its peak RSS, with the size of the
@@ -107,7 +107,8 @@ def main():
     ap.add_argument("--rows-per-part", type=int, default=1000)
     ap.add_argument("--keep", type=Path, help="build the store in this (new) folder and keep it")
     a = ap.parse_args()
-    from catstudy.framework.compaction import compact
+    import pyarrow.parquet as pq
+
     from catstudy.framework.store import Store
 
     rec = Record("store", "A store of a million rows: compaction, list, column loads, verify")
@@ -131,10 +132,12 @@ def main():
         rec.say(f"before compaction: catstudy store list {t_list0:.2f} s; load of {len(cols)} columns "
                 f"{t_cols0:.2f} s ({len(df0):,} rows)")
 
-        t_compact, done = timed(lambda: compact(store))
+        t_compact, rss_compact, out = cli(["store", "compact", str(path)], tmp)
         files = store.part_files(experiment=EXPERIMENT)
-        rec.say(f"compaction: {sum(c.files_in for c in done)} files -> {len(files)} "
-                f"({', '.join(f'{pd.read_parquet(f, columns=[]).shape[0]:,}' for f in files)} rows) in {t_compact:.1f} s")
+        rec.say(f"catstudy store compact: {len(files)} files of "
+                f"{', '.join(f'{pq.read_metadata(f).num_rows:,}' for f in files)} rows in {t_compact:.1f} s, "
+                f"peak RSS {rss_compact / 1e6:.0f} MB")
+        rec.say("  " + out.strip().replace("\n", "\n  "))
 
         t_verify, rss, out = cli(["store", "verify", str(path)], tmp)
         largest = max(f.stat().st_size for f in files) / 1e6
@@ -158,7 +161,8 @@ def main():
         rec.say(f"resume after compaction: Store.case_ids {t_ids:.2f} s, {len(ids):,} cases found "
                 f"(all: {len(ids) == n_rows})")
         for key, v in [("rows", n_rows), ("parts", a.parts), ("build_s", t_build), ("list_before_s", t_list0),
-                       ("load_3_columns_before_s", t_cols0), ("compact_s", t_compact), ("files_after", len(files)),
+                       ("load_3_columns_before_s", t_cols0), ("compact_s", t_compact),
+                       ("compact_peak_rss_MB", rss_compact / 1e6), ("files_after", len(files)),
                        ("verify_s", t_verify), ("verify_peak_rss_MB", rss / 1e6), ("list_s", t_list),
                        ("summary_s", t_summary), ("load_3_columns_s", t_cols), ("full_load_s", t_full)]:
             rec.value(key, v)

@@ -235,9 +235,11 @@ class Store:
                            f"({SNAPSHOT_TRIES} listings)")
 
     def case_ids(self, experiment: str | None = None) -> set:
+        import pyarrow.parquet as pq
+
         ids = set()
-        for df in self.snapshot(lambda f: _read_frame(f, ["case_id"]), experiment=experiment):
-            ids.update(df["case_id"])
+        for column in self.snapshot(lambda f: pq.read_table(f, columns=["case_id"])["case_id"], experiment=experiment):
+            ids.update(column.to_numpy(zero_copy_only=False))
         return ids
 
     def has_timeseries(self, case_id: str) -> bool:
