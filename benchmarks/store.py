@@ -84,21 +84,26 @@ def timed(fn):
     return time.perf_counter() - t0, out
 
 
+PEAK = "peak-rss-kB"
+CLI = f"""import atexit, runpy, sys
+def peak():  # VmHWM: this process's own peak (ru_maxrss would include what the parent held at the fork)
+    line = next(l for l in open("/proc/self/status") if l.startswith("VmHWM:"))
+    print("{PEAK}", line.split()[1], file=sys.stderr)
+atexit.register(peak)
+sys.argv = ["catstudy", *sys.argv[1:]]
+runpy.run_module("catstudy.cli", run_name="__main__")
+"""
+
+
 def cli(args, cwd) -> tuple[float, int, str]:
-    """Wall time, peak RSS (bytes; of this child alone, from wait4) and stdout of
-    ``catstudy ARGS`` in a fresh process."""
-    with tempfile.TemporaryFile("w+") as out, tempfile.TemporaryFile("w+") as err:
-        t0 = time.perf_counter()
-        p = subprocess.Popen([sys.executable, "-m", "catstudy.cli", *args], cwd=cwd, env=_env(), stdout=out,
-                             stderr=err, text=True)
-        _, status, usage = os.wait4(p.pid, 0)
-        dt = time.perf_counter() - t0
-        p.returncode = os.waitstatus_to_exitcode(status)
-        out.seek(0)
-        err.seek(0)
-        if p.returncode != 0:
-            raise RuntimeError(f"catstudy {' '.join(args)}: exit {p.returncode}\n{err.read()}")
-        return dt, usage.ru_maxrss * 1024, out.read()
+    """Wall time, peak RSS (bytes, VmHWM; Linux) and stdout of ``catstudy ARGS`` in a fresh process."""
+    t0 = time.perf_counter()
+    r = subprocess.run([sys.executable, "-c", CLI, *args], cwd=cwd, env=_env(), capture_output=True, text=True)
+    dt = time.perf_counter() - t0
+    if r.returncode != 0:
+        raise RuntimeError(f"catstudy {' '.join(args)}: exit {r.returncode}\n{r.stderr}")
+    peak = next(int(line.split()[1]) for line in r.stderr.splitlines() if line.startswith(PEAK))
+    return dt, peak * 1024, r.stdout
 
 
 def main():

@@ -23,8 +23,8 @@ row is served twice or missed.
 
 Reading: :meth:`Store.load` (``columns=[...]`` reads only those columns, plus the key
 columns it deduplicates on; ``experiment``/``model`` read only those partition folders),
-:func:`load` (the same with column-equality filters), :meth:`Store.summary` (reads four
-small columns), :meth:`Store.verify` (decodes every row group, one at a time),
+:func:`load` (the same with column-equality filters), :meth:`Store.summary` (reads two
+small columns and the footers; :meth:`Store.summary_records` the same as dicts), :meth:`Store.verify` (decodes every row group, one at a time),
 :meth:`Store.read_part` (one file, or None when it was unreadable and is quarantined).
 """
 from __future__ import annotations
@@ -265,9 +265,11 @@ class Store:
         physics versions and the time of the last row (``last_run_utc``); reads two small
         columns of each file and its footer's statistics, not the rows."""
         import pandas as pd
-        import pyarrow as pa
-        import pyarrow.compute as pc
 
+        return pd.DataFrame(self.summary_records(), columns=list(SUMMARY_COLUMNS))
+
+    def summary_records(self) -> list[dict]:
+        """:meth:`summary` as one dict per experiment (without importing pandas)."""
         by_experiment: dict = {}
         for f, keys, versions, last in self.snapshot(_file_summary):
             e = by_experiment.setdefault(_experiment_of(f), {"keys": [], "models": set(), "versions": set(), "last": []})
@@ -275,11 +277,9 @@ class Store:
             e["models"].add(_model_of(f))
             e["versions"].update(versions)
             e["last"].append(last)
-        return pd.DataFrame(
-            [{"experiment": exp, "rows": len(pc.unique(pa.chunked_array(e["keys"], pa.large_string()))),
-              "models": ",".join(sorted(e["models"])), "physics_versions": ",".join(sorted(e["versions"])),
-              "last_run_utc": max(e["last"])} for exp, e in sorted(by_experiment.items())],
-            columns=["experiment", "rows", "models", "physics_versions", "last_run_utc"])
+        return [{"experiment": exp, "rows": _distinct([c for k in e["keys"] for c in k.chunks]),
+                 "models": ",".join(sorted(e["models"])), "physics_versions": ",".join(sorted(e["versions"])),
+                 "last_run_utc": max(e["last"])} for exp, e in sorted(by_experiment.items())]
 
     def verify(self) -> tuple[int, list[Path]]:
         """Decode every part and time-series file, one row group at a time (memory bounded
@@ -298,6 +298,7 @@ class Store:
 
 
 KEY_COLUMNS = ("experiment", "case_id", "pantograph_index")  #: a row is the first of its key (those present)
+SUMMARY_COLUMNS = ("experiment", "rows", "models", "physics_versions", "last_run_utc")
 
 
 def _read_frame(f: Path, columns=None) -> pd.DataFrame:
@@ -329,6 +330,14 @@ def _file_summary(f: Path):
         versions = set(pc.unique(table["physics_version"]).to_pylist()) if "physics_version" in names else set()
         last = _largest("finished_at_utc", pf) if "finished_at_utc" in names else None
     return f, keys, {"(none)" if v is None else v for v in versions} or {"(none)"}, last or "(none)"
+
+
+def _distinct(chunks: list) -> int:
+    """Distinct values of Arrow arrays (concatenated here: ``pa.chunked_array`` imports pandas)."""
+    import pyarrow as pa
+    import pyarrow.compute as pc
+
+    return len(pc.unique(pa.concat_arrays(chunks))) if chunks else 0
 
 
 def _largest(column: str, pf) -> str | None:

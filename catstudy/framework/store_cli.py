@@ -6,9 +6,7 @@ from __future__ import annotations
 import argparse
 import sys
 
-import pandas as pd
-
-from .store import Store
+from .store import SUMMARY_COLUMNS, Store
 
 
 def main(argv: list[str]) -> int:
@@ -26,13 +24,19 @@ def main(argv: list[str]) -> int:
         return 1 if bad else 0
     if a.action == "compact":
         return _compact(store)
-    table = store.summary()
-    if table.empty:
+    records = store.summary_records()  # no pandas: the listing of a big store is mostly start-up
+    if not records:
         print(f"{store.path}: no cases stored")
         return 0
-    with pd.option_context("display.width", 160, "display.max_colwidth", 80, "display.max_rows", 200):
-        print(table.to_string(index=False))
+    print(_table(records))
     return 0
+
+
+def _table(records: list[dict]) -> str:
+    """Records as right-aligned columns under their names (as pandas' to_string)."""
+    cells = [list(SUMMARY_COLUMNS)] + [[str(r[c]) for c in SUMMARY_COLUMNS] for r in records]
+    widths = [max(len(row[j]) for row in cells) for j in range(len(SUMMARY_COLUMNS))]
+    return "\n".join(" ".join(v.rjust(w) for v, w in zip(row, widths)) for row in cells)
 
 
 def _compact(store: Store) -> int:

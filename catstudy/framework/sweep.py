@@ -189,7 +189,10 @@ def run_cases(cases: list[dict], cfg: dict, out_dir: Path | None = None, memos: 
     if interrupted:
         raise SweepInterrupted(writer.saved)
     if store is not None and todo:
-        _compact_if_many(store, todo[0]["experiment"])
+        try:
+            _compact_if_many(store, todo[0]["experiment"])
+        except KeyboardInterrupt:  # every row is already saved; the compaction resumes with the next sweep
+            raise SweepInterrupted(writer.saved) from None
     return _result_table(cases, store, writer, out_dir, cfg)
 
 
