@@ -13,7 +13,7 @@ from pathlib import Path
 HYDRA_COMMANDS = ("stiffness", "simulate", "sweep", "report", "optimize", "assess", "sensitivity")
 USAGE = """usage: catstudy {stiffness,simulate,sweep,report,optimize,assess,sensitivity} [key=value ...] [-m]
        catstudy <command> --help       its config groups, presets, main keys and examples
-       catstudy store [list|verify] [STORE_PATH]
+       catstudy store [list|verify|compact] [STORE_PATH]
        catstudy --version
 
   stiffness   nonsmooth k(x) of the catenary and its Eq. 10 fit (stiffness.parquet, Fig. 4)
@@ -23,7 +23,8 @@ USAGE = """usage: catstudy {stiffness,simulate,sweep,report,optimize,assess,sens
   optimize    an Optuna study over pantograph designs (or experiment=calibrate_catenary)
   assess      the EN 50367 / TSI assessment table of a stored sweep
   sensitivity a global sensitivity analysis (SALib: Sobol, Morris), e.g. experiment=sensitivity_pantograph
-  store       list the experiments of a store (rows, physics versions), or verify every part
+  store       list the experiments of a store (rows, physics versions), verify every part,
+              or compact its small part files into a few large ones
 """
 
 
