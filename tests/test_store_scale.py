@@ -89,17 +89,23 @@ def test_parts_of_different_schemas_are_compacted_apart(tmp_path):
 
 
 def test_a_big_partition_is_compacted_into_files_of_at_most_compact_rows(tmp_path, monkeypatch):
-    monkeypatch.setattr(compaction, "COMPACT_ROWS", 3 * ROWS)
+    import pyarrow.parquet as pq
+
+    monkeypatch.setattr(compaction, "COMPACT_ROWS", 100)
     monkeypatch.setattr(compaction, "ROW_GROUP_ROWS", 32)
     st = _store(tmp_path)
     before = _sorted(st.load())
     compact(st)
-    import pyarrow.parquet as pq
-
-    sizes = [pq.read_metadata(f).num_rows for f in st.part_files(model="SSNC")]
-    assert max(sizes) <= 3 * ROWS and sum(sizes) == PARTS * ROWS + 1
-    assert pq.read_metadata(st.part_files(model="SSNC")[0]).row_group(0).num_rows == 32
+    sizes = {f: pq.read_metadata(f).num_rows for f in st.part_files(model="SSNC")}
+    assert max(sizes.values()) <= 100 and sum(sizes.values()) == PARTS * ROWS + 1
+    assert pq.read_metadata(next(iter(sizes))).row_group(0).num_rows == 32
     pd.testing.assert_frame_equal(before, _sorted(st.load()))
+    big = {f for f, n in sizes.items() if n >= 50}  # half COMPACT_ROWS or more: not compacted again
+    st.write_frame(_part(100, rows=10))
+    st.write_frame(_part(101, rows=10))
+    assert compact(st)[0].files_in >= 2
+    assert big <= set(st.part_files(model="SSNC"))
+    assert len(st.load()) == len(before) + 20
 
 
 KILL = {  # where a compaction is killed (SIGKILL), in the subprocess below
@@ -180,7 +186,9 @@ def test_list_and_verify_after_compaction(tmp_path, capsys):
     assert "big" in capsys.readouterr().out
     assert st.verify() == (2, [])
     victim = st.part_files(model="SSNC")[0]
-    victim.write_bytes(victim.read_bytes()[: victim.stat().st_size // 2])
+    damaged = bytearray(victim.read_bytes())
+    damaged[len(damaged) // 3:len(damaged) // 3 + 64] = b"\xff" * 64  # in the data pages: the footer reads
+    victim.write_bytes(bytes(damaged))
     assert st.verify() == (2, [victim])
 
 
