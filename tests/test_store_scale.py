@@ -162,6 +162,26 @@ def test_a_reader_during_a_compaction_sees_every_row_once(tmp_path, monkeypatch)
     assert len(calls) == 3 + 2 and calls[-1].name.startswith("compact-")  # listed again: NSWC's part, the compacted file
 
 
+def test_a_reader_whose_listing_missed_a_compaction_reads_again(tmp_path, monkeypatch):
+    """A compaction renamed its file and removed its parts while the folder was being
+    scanned: the listing holds neither. A compacted file there after the reads, not read, makes
+    the reader list again."""
+    st = _store(tmp_path)
+    before = _sorted(st.load())
+    real_listing, calls = Store.part_files, []
+
+    def racing_listing(self, table="cases", experiment=None, model=None):
+        calls.append(table)
+        files = real_listing(self, table, experiment, model)
+        if len(calls) == 1:
+            compact(Store(st.path))
+            return [f for f in files if f.parent.name != "model=SSNC"]
+        return files
+
+    monkeypatch.setattr(Store, "part_files", racing_listing)
+    pd.testing.assert_frame_equal(before, _sorted(st.load()))
+
+
 def test_column_pruned_load_equals_the_full_load(tmp_path):
     st = _store(tmp_path)
     for step in ("parts", "compacted"):

@@ -18,14 +18,15 @@ partition into ``compact-<uuid>.parquet`` files of up to ``COMPACT_ROWS`` rows. 
 file names the files it replaces in its Parquet key-value metadata (``REPLACES_KEY``); from
 the instant it is renamed into place, readers skip those files, which are removed after.
 A reader lists and reads the files of a partition as one snapshot: a file that vanishes
-while it is read (compacted or quarantined meanwhile) makes it list and read again, so no
-row is served twice or missed.
+while it is read (compacted or quarantined meanwhile), or a compacted file that is there
+after the reads but was not in the listing, makes it list and read again, so no row is
+served twice or missed.
 
 Reading: :meth:`Store.load` (``columns=[...]`` reads only those columns, plus the key
 columns it deduplicates on; ``experiment``/``model`` read only those partition folders),
 :func:`load` (the same with column-equality filters), :meth:`Store.summary` (reads two
-small columns and the footers; :meth:`Store.summary_records` the same as dicts), :meth:`Store.verify` (decodes every row group, one at a time),
-:meth:`Store.read_part` (one file, or None when it was unreadable and is quarantined).
+small columns and the footers; :meth:`Store.summary_records` the same as dicts),
+:meth:`Store.verify` (decodes every row group, one at a time), :meth:`Store.read_part` (one file, or None when it was unreadable and is quarantined).
 """
 from __future__ import annotations
 
@@ -226,13 +227,22 @@ class Store:
         """``read(f)`` of every live file, from one listing in which none vanished before it
         was read (None results, from quarantined files, left out)."""
         for _ in range(SNAPSHOT_TRIES):
+            files = self.part_files(table, experiment, model)
             try:
-                return [r for f in self.part_files(table, experiment, model)
-                        if (r := self.read_checked(f, read)) is not None]
+                out = [r for f in files if (r := self.read_checked(f, read)) is not None]
             except Vanished:
                 continue
+            if not self._compacted(table, experiment, model) - set(files):
+                return out
+            # a compacted file we did not read: the listing may have missed both it and the parts
+            # it replaced (renamed, then the parts removed, while the folder was being scanned)
         raise RuntimeError(f"the files of {self.path / table} kept changing while being read "
                            f"({SNAPSHOT_TRIES} listings)")
+
+    def _compacted(self, table, experiment, model) -> set:
+        exp = "*" if experiment is None else experiment
+        mod = "*" if model is None else model
+        return set((self.path / table).glob(f"experiment={exp}/model={mod}/{COMPACT_PREFIX}*.parquet"))
 
     def case_ids(self, experiment: str | None = None) -> set:
         import pyarrow.parquet as pq
