@@ -111,7 +111,8 @@ def test_a_big_partition_is_compacted_into_files_of_at_most_compact_rows(tmp_pat
 KILL = {  # where a compaction is killed (SIGKILL), in the subprocess below
     "writing": "pq.ParquetWriter.write_table = lambda *a, **k: die()",
     "before_rename": "compaction.rename_into_place = lambda *a: die()",
-    "after_rename": "compaction.remove_replaced = lambda folder, names: die() if names else None",
+    "after_rename": ("real = compaction.rename_into_place\n"
+                     "compaction.rename_into_place = lambda tmp, path: (real(tmp, path), die())"),
     "removing": ("real = compaction.remove_replaced\n"
                  "compaction.remove_replaced = lambda folder, names: (real(folder, names[:3]), die()) if names else None"),
 }
@@ -142,6 +143,23 @@ def test_a_compaction_killed_anywhere_loses_no_row_and_serves_none_twice(tmp_pat
     left = [f.name for f in _files(st)]
     assert len(left) == 1 and left[0].startswith("compact-"), left
     pd.testing.assert_frame_equal(before, _sorted(st.load()))
+
+
+def test_a_compacted_file_compacted_again_and_killed_before_its_removal(tmp_path):
+    """A compacted file merged into a new one, killed after the rename: the old one is
+    skipped like a part, then removed."""
+    st = _store(tmp_path)
+    compact(st)
+    st.write_frame(_part(100))
+    before, served = _sorted(st.load()), _served_rows(st)
+    r = subprocess.run([sys.executable, "-c", SCRIPT.format(patch=KILL["after_rename"]), str(st.path)],
+                       env=dict(os.environ, PYTHONPATH=str(REPO)), capture_output=True, text=True, timeout=120)
+    assert r.returncode == -signal.SIGKILL, r.stderr[-2000:]
+    assert len([f for f in _files(st) if f.name.startswith("compact-")]) == 2
+    assert _served_rows(st) == served
+    pd.testing.assert_frame_equal(before, _sorted(st.load()))
+    compact(st)
+    assert len(_files(st)) == 1
 
 
 def test_a_reader_during_a_compaction_sees_every_row_once(tmp_path, monkeypatch):

@@ -19,7 +19,7 @@ file names the files it replaces in its Parquet key-value metadata (``REPLACES_K
 the instant it is renamed into place, readers skip those files, which are removed after.
 A reader lists and reads the files of a partition as one snapshot: a file that vanishes
 while it is read (compacted or quarantined meanwhile), or a compacted file that is there
-after the reads but was not in the listing, makes it list and read again, so no row is
+after the reads but was not before the listing, makes it list and read again, so no row is
 served twice or missed.
 
 Reading: :meth:`Store.load` (``columns=[...]`` reads only those columns, plus the key
@@ -227,15 +227,16 @@ class Store:
         """``read(f)`` of every live file, from one listing in which none vanished before it
         was read (None results, from quarantined files, left out)."""
         for _ in range(SNAPSHOT_TRIES):
+            compacted = self._compacted(table, experiment, model)
             files = self.part_files(table, experiment, model)
             try:
                 out = [r for f in files if (r := self.read_checked(f, read)) is not None]
             except Vanished:
                 continue
-            if not self._compacted(table, experiment, model) - set(files):
+            if not self._compacted(table, experiment, model) - compacted:
                 return out
-            # a compacted file we did not read: the listing may have missed both it and the parts
-            # it replaced (renamed, then the parts removed, while the folder was being scanned)
+            # a compacted file renamed since: the listing may have missed both it and the parts it
+            # replaced (renamed, then the parts removed, while the folder was being scanned)
         raise RuntimeError(f"the files of {self.path / table} kept changing while being read "
                            f"({SNAPSHOT_TRIES} listings)")
 
