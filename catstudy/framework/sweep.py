@@ -192,6 +192,11 @@ def run_cases(cases: list[dict], cfg: dict, out_dir: Path | None = None, memos: 
             signal.signal(signal.SIGINT, previous)
     if interrupted:
         raise SweepInterrupted(writer.saved)
+    if store is not None and todo:
+        try:
+            _compact_if_many(store, todo[0]["experiment"])
+        except KeyboardInterrupt:  # every row is already saved; the compaction resumes with the next sweep
+            raise SweepInterrupted(writer.saved) from None
     return _result_table(cases, store, writer, out_dir, cfg)
 
 
@@ -230,6 +235,14 @@ def check_output(cfg: dict) -> None:
     shown = (cfg.get("sweep") or {}).get("print", "summary")
     if shown not in ("summary", "all"):
         raise ParameterError("sweep.print", shown, "must be summary or all")
+
+
+def _compact_if_many(store: Store, experiment: str) -> None:
+    from .compaction import compact_if_many
+
+    for c in compact_if_many(store, experiment):
+        print(f"store: {c.files_in} part files of {c.folder.relative_to(store.path)} compacted into {c.files_out}",
+              file=sys.stderr)
 
 
 def grid_steps(case: dict) -> float:
