@@ -175,19 +175,20 @@ def _kernel(lam, cdamp, phi_cw, phi_d, phi_d32, R_blocks, ZRt, H_dd, ZmRt, Hm_dd
                 if not changed:
                     settled = True
                     break
-            delta = d0.copy()
-            for k in range(P):
-                delta += Gcd[k] * phi_sol[k]
-            for tt in range(ns):
-                delta += H_dd[S[tt]] * phi_sol[P + tt]  # H_dd is symmetric
-            tension = T0 + kd * delta  # the force each dropper would carry: spring, and dashpot on the modes
-            if damped:
-                dm = d0.copy()
+            for s in range(nd):  # the force each dropper would carry: spring, and dashpot on the modes
+                delta = d0[s]
                 for k in range(P):
-                    dm += Gcm[k] * phi_sol[k]
+                    delta += Gcd[k, s] * phi_sol[k]
                 for tt in range(ns):
-                    dm += Hm_dd[S[tt]] * phi_sol[P + tt]
-                tension += cd * (a1 * dm - hist)
+                    delta += H_dd[S[tt], s] * phi_sol[P + tt]  # H_dd is symmetric
+                tension[s] = T0[s] + kd[s] * delta
+                if damped:
+                    dm = d0[s]
+                    for k in range(P):
+                        dm += Gcm[k, s] * phi_sol[k]
+                    for tt in range(ns):
+                        dm += Hm_dd[S[tt], s] * phi_sol[P + tt]
+                    tension[s] += cd[s] * (a1 * dm - hist[s])
             if next_slack_set(tension_only, tension, slack, new_slack):
                 resolved = True
                 break
