@@ -180,6 +180,18 @@ def nonsmooth_table(case: dict):
                            span_index=st.get("span_index"))
 
 
+def cached_nonsmooth_table(case: dict, cache):
+    """:func:`nonsmooth_table` read from ``cache`` (a store's, :func:`catstudy.framework.sweep.context_for`;
+    None: computed), or computed and kept there for the sweeps on that catenary."""
+    stored = cache.get(table_name(case)) if cache is not None else None
+    if stored is not None:
+        return _table_of(stored)
+    table = nonsmooth_table(case)
+    if cache is not None:
+        cache.put(table_name(case), _arrays_of(table))
+    return table
+
+
 def _arrays_of(table) -> dict:
     return {"x": table.x, "k": table.k, "span": np.array(table.span), "load": np.array(table.load),
             "newton_iterations": table.newton_iterations, "n_slack": table.n_slack}

@@ -20,8 +20,8 @@ from ..models import CONTACT_CODE
 from ..models import fe as build_fe
 from ..models import oned
 from ..paths import preset
-from ..framework.store import atomic_write_text, load_timeseries
-from ..framework.sweep import run_sweep
+from ..framework.store import Store, atomic_write_text, load_timeseries
+from ..framework.sweep import context_for, run_sweep
 from ..framework.trouble import with_trouble
 
 SIMPLIFIED = ("SSNC", "SSWC", "NSNC", "NSWC")
@@ -146,9 +146,11 @@ def nonsmooth_closer(table: pd.DataFrame) -> list[str]:
 
 
 def nonsmooth_profile(cfg: dict, catenary: dict):
-    """The nonsmooth k(x) of the paper's statics for a catenary (the sweep's stiffness settings)."""
+    """The nonsmooth k(x) of the paper's statics for a catenary (the sweep's stiffness
+    settings), its table shared with the sweeps through the store's cache."""
     case = {"catenary": catenary, "stiffness": dict(cfg["stiffness"], name="nonsmooth")}
-    return oned.stiffness_profile(case)[0]
+    cache = context_for(Store(cfg["store"]["path"]), progress=False).cache
+    return oned.stiffness_profile(case, oned.cached_nonsmooth_table(case, cache))[0]
 
 
 def quasi_static_check(cfg: dict, f: dict, cat_name: str) -> dict:

@@ -13,7 +13,7 @@ import pandas as pd
 from ...errors import ParameterError
 from ...framework.execute import Runner
 from ...framework.store import Store
-from ...framework.sweep import prepare
+from ...framework.sweep import context_for, prepare
 from ...models import family_of, model_choices, refuse_withheld
 from . import criteria, storage
 from .storage import PANTOGRAPH_KEYS
@@ -77,7 +77,8 @@ class PantographObjective:
 
     def setup(self) -> "PantographObjective":
         if self.runner is None:
-            runner = Runner()
+            store = self.base["store"]
+            runner = Runner(context_for(Store(store["path"]) if store.get("write", True) else None, False))  # its tables
             runner.prepare(self.cases)
             validate_corners(self.base, self.bounds, _with_pantograph, runner)
             self.runner = runner
