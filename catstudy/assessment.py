@@ -23,7 +23,7 @@ Criteria (one ``passes_<name>`` each; the config group is ``assessment``), as TS
 - ``wave_speed``: speed_ratio_V_c <= speed_ratio_max (EN 50119: V <= 0.7 c).
 
 Also reported, not a criterion (the TSI says "usually"): ``fmax_within_statistical`` =
-f_max_lp_N <= Fm + 3 sigma (``fmax_statistical_N``).
+f_max_lp_N <= Fm + 3 sigma (``f_stat_max_lp_N``).
 
 Each criterion is True, False or None. None means "not assessed": an input statistic is
 missing or NaN, the config leaves the limit null, or the speed lies outside the band's range.
@@ -51,11 +51,13 @@ from .errors import ParameterError
 
 CRITERIA = ("mean_force", "sigma", "stat_min", "loss", "uplift", "fmax", "wave_speed")
 #: the numbers behind the verdicts (value and limit of each criterion), floats, NaN: not known
-NUMBERS = ("speed_kmh", "fm_N", "fm_target_min_N", "fm_target_max_N", "fm_speed_max_kmh",
-           "sigma_N", "sigma_limit_N", "sigma_ratio", "sigma_max_ratio",
-           "stat_min_N", "stat_min_limit_N", "loss_percent", "loss_limit_percent",
-           "s0_mm", "uplift_limit_mm", "fmax_N", "fmax_rigid_limit_N", "fmax_statistical_N",
-           "speed_ratio", "speed_ratio_max", *("fm_margin_N", "sigma_ratio_margin", "stat_min_margin_N",
+#: (a statistic keeps its own name: f_mean_lp_N is Fm, f_std_lp_N sigma, f_stat_min_lp_N Fm - 3 sigma,
+#: f_max_lp_N Fmax, f_stat_max_lp_N Fm + 3 sigma, speed_ratio_V_c V/c; no copy under a second name)
+NUMBERS = ("speed_kmh", "f_mean_lp_N", "fm_target_min_N", "fm_target_max_N", "fm_speed_max_kmh",
+           "f_std_lp_N", "sigma_limit_N", "sigma_ratio", "sigma_max_ratio",
+           "f_stat_min_lp_N", "stat_min_limit_N", "loss_percent", "loss_limit_percent",
+           "s0_mm", "uplift_limit_mm", "f_max_lp_N", "fmax_rigid_limit_N", "f_stat_max_lp_N",
+           "speed_ratio_V_c", "speed_ratio_max", *("fm_margin_N", "sigma_ratio_margin", "stat_min_margin_N",
                                                  "loss_margin_percent", "uplift_margin_mm", "fmax_margin_N",
                                                  "speed_ratio_margin"))
 #: the margin of each criterion (limit minus value, the distance inside the band for mean_force):
@@ -396,12 +398,12 @@ def assess_table(columns: Mapping, criteria: Criteria) -> dict:
     out = {f"passes_{k}": verdicts[k] for k in CRITERIA}
     out["passes"] = _all([verdicts[k] for k in CRITERIA]) if n else np.empty(0, dtype=object)
     out["fmax_within_statistical"] = within
-    out.update(speed_kmh=v, fm_N=fm, fm_target_min_N=lo, fm_target_max_N=hi,
+    out.update(speed_kmh=v, f_mean_lp_N=fm, fm_target_min_N=lo, fm_target_max_N=hi,
                fm_speed_max_kmh=const(criteria.fm_speed_max_kmh if criteria.has_band() else None),
-               sigma_N=sd, sigma_limit_N=sig_max * fm, sigma_ratio=sigma_ratio, sigma_max_ratio=sig_max,
-               stat_min_N=stat_min, stat_min_limit_N=smin, loss_percent=loss_pct, loss_limit_percent=loss_lim,
-               s0_mm=col["s0_mm"], uplift_limit_mm=up_lim, fmax_N=fmax, fmax_rigid_limit_N=frig,
-               fmax_statistical_N=fmax_stat, speed_ratio=ratio, speed_ratio_max=rmax)
+               f_std_lp_N=sd, sigma_limit_N=sig_max * fm, sigma_ratio=sigma_ratio, sigma_max_ratio=sig_max,
+               f_stat_min_lp_N=stat_min, stat_min_limit_N=smin, loss_percent=loss_pct, loss_limit_percent=loss_lim,
+               s0_mm=col["s0_mm"], uplift_limit_mm=up_lim, f_max_lp_N=fmax, fmax_rigid_limit_N=frig,
+               f_stat_max_lp_N=fmax_stat, speed_ratio_V_c=ratio, speed_ratio_max=rmax)
     out.update(fm_margin_N=np.minimum(fm - lo, hi - fm), sigma_ratio_margin=sig_max - sigma_ratio,
                stat_min_margin_N=stat_min - smin, loss_margin_percent=loss_lim - loss_pct,
                uplift_margin_mm=up_lim - col["s0_mm"], fmax_margin_N=frig - fmax, speed_ratio_margin=rmax - ratio)
@@ -450,7 +452,7 @@ def why_not_assessed(criterion: str, result: Mapping, criteria: Optional[Criteri
         if fin(v) and v > vmax:
             return (f"speed {_fmt(v, ' km/h', 0)} beyond the {_fmt(vmax, ' km/h', 0)} of the Fm curves "
                     "(TSI 4.2.11; assessment.mean_force.speed_max_kmh)")
-        return "f_mean_lp_N missing" if not fin(get("fm_N")) else "speed outside the Fm curves' range"
+        return "f_mean_lp_N missing" if not fin(get("f_mean_lp_N")) else "speed outside the Fm curves' range"
     limit_key = {"sigma": ("sigma_max_ratio", "assessment.sigma_max_ratio", "f_std_lp_N or f_mean_lp_N"),
                  "stat_min": ("stat_min_limit_N", "assessment.statistical_min_N", "f_std_lp_N or f_mean_lp_N"),
                  "loss": ("loss_limit_percent", _loss_key(v, criteria), "loss_fraction"),
@@ -496,7 +498,7 @@ def describe(result: Mapping, criteria: Optional[Criteria] = None) -> dict:
     def criterion(name, text):
         return line(f"passes_{name}", lambda ok: text(ok) + _flag(name, criteria), why_not_assessed(name, result, criteria))
 
-    v, fm, sd = get("speed_kmh"), get("fm_N"), get("sigma_N")
+    v, fm, sd = get("speed_kmh"), get("f_mean_lp_N"), get("f_std_lp_N")
     lo, hi = get("fm_target_min_N"), get("fm_target_max_N")
     lines = {
         "passes_mean_force": criterion("mean_force", lambda ok: (
@@ -504,19 +506,19 @@ def describe(result: Mapping, criteria: Optional[Criteria] = None) -> dict:
         "passes_sigma": criterion("sigma", lambda ok: (
             f"σ {_fmt(sd, ' N')} {'<=' if ok else '>'} {_ratio(get('sigma_max_ratio'))} Fm = {_fmt(get('sigma_limit_N'), ' N')}")),
         "passes_stat_min": criterion("stat_min", lambda ok: (
-            f"Fm - 3σ {_fmt(get('stat_min_N'), ' N')} {'>' if ok else '<='} {_fmt(get('stat_min_limit_N'), ' N')}")),
+            f"Fm - 3σ {_fmt(get('f_stat_min_lp_N'), ' N')} {'>' if ok else '<='} {_fmt(get('stat_min_limit_N'), ' N')}")),
         "passes_loss": criterion("loss", lambda ok: (
             f"contact loss {_fmt(get('loss_percent'), ' %', 3)} {'<=' if ok else '>'} NQ limit "
             f"{_fmt(get('loss_limit_percent'), ' %', 2)} at {_fmt(v, ' km/h', 0)}")),
         "passes_uplift": criterion("uplift", lambda ok: (
             f"S0 {_fmt(get('s0_mm'), ' mm')} {'<=' if ok else '>'} space / factor = {_fmt(get('uplift_limit_mm'), ' mm')}")),
         "passes_fmax": criterion("fmax", lambda ok: (
-            f"Fmax {_fmt(get('fmax_N'), ' N')} {'<=' if ok else '>'} {_fmt(get('fmax_rigid_limit_N'), ' N', 0)} "
+            f"Fmax {_fmt(get('f_max_lp_N'), ' N')} {'<=' if ok else '>'} {_fmt(get('fmax_rigid_limit_N'), ' N', 0)} "
             "(the most at rigid components)")),
         "passes_wave_speed": criterion("wave_speed", lambda ok: (
-            f"V/c {_fmt(get('speed_ratio'), '', 3)} {'<=' if ok else '>'} {_fmt(get('speed_ratio_max'), '', 2)}")),
+            f"V/c {_fmt(get('speed_ratio_V_c'), '', 3)} {'<=' if ok else '>'} {_fmt(get('speed_ratio_max'), '', 2)}")),
         "fmax_within_statistical": line("fmax_within_statistical", lambda ok: (
-            f"Fmax {_fmt(get('fmax_N'), ' N')} {'<=' if ok else '>'} Fm + 3σ = {_fmt(get('fmax_statistical_N'), ' N')} "
+            f"Fmax {_fmt(get('f_max_lp_N'), ' N')} {'<=' if ok else '>'} Fm + 3σ = {_fmt(get('f_stat_max_lp_N'), ' N')} "
             "(usually within, TSI 4.2.12 note 3; not a criterion)"), "f_max_lp_N, Fm or σ missing"),
     }
     return lines
@@ -536,20 +538,20 @@ def criterion_rows(result: Mapping, criteria: Optional[Criteria] = None) -> list
     get = lambda k: _float_or_nan(result.get(k))  # noqa: E731
     v = get("speed_kmh")
     shown = {
-        "mean_force": (f"Fm {_fmt(get('fm_N'), ' N')}",
+        "mean_force": (f"Fm {_fmt(get('f_mean_lp_N'), ' N')}",
                        f"{_fmt(get('fm_target_min_N'))}–{_fmt(get('fm_target_max_N'), ' N')} at {_fmt(v, ' km/h', 0)}"
                        if math.isfinite(get("fm_target_max_N")) else "?", _fmt(get("fm_margin_N"), " N", sign=True)),
         "sigma": (f"σ/Fm {_fmt(get('sigma_ratio'), '', 3)}", f"≤ {_ratio(get('sigma_max_ratio'))}",
                   _fmt(get("sigma_ratio_margin"), "", 3, sign=True)),
-        "stat_min": (f"Fm − 3σ {_fmt(get('stat_min_N'), ' N')}", f"> {_fmt(get('stat_min_limit_N'), ' N')}",
+        "stat_min": (f"Fm − 3σ {_fmt(get('f_stat_min_lp_N'), ' N')}", f"> {_fmt(get('stat_min_limit_N'), ' N')}",
                      _fmt(get("stat_min_margin_N"), " N", sign=True)),
         "loss": (f"loss {_fmt(get('loss_percent'), ' %', 3)}", f"≤ {_fmt(get('loss_limit_percent'), ' %', 2)}",
                  _fmt(get("loss_margin_percent"), " %", 3, sign=True)),
         "uplift": (f"S0 {_fmt(get('s0_mm'), ' mm')}", f"≤ {_fmt(get('uplift_limit_mm'), ' mm')}",
                    _fmt(get("uplift_margin_mm"), " mm", sign=True)),
-        "fmax": (f"Fmax {_fmt(get('fmax_N'), ' N')}", f"≤ {_fmt(get('fmax_rigid_limit_N'), ' N', 0)}",
+        "fmax": (f"Fmax {_fmt(get('f_max_lp_N'), ' N')}", f"≤ {_fmt(get('fmax_rigid_limit_N'), ' N', 0)}",
                  _fmt(get("fmax_margin_N"), " N", sign=True)),
-        "wave_speed": (f"V/c {_fmt(get('speed_ratio'), '', 3)}", f"≤ {_ratio(get('speed_ratio_max'))}",
+        "wave_speed": (f"V/c {_fmt(get('speed_ratio_V_c'), '', 3)}", f"≤ {_ratio(get('speed_ratio_max'))}",
                        _fmt(get("speed_ratio_margin"), "", 3, sign=True)),
     }
     rows = []

@@ -45,7 +45,7 @@ def test_a_run_that_meets_every_criterion_passes(ac):
     assert r["fm_target_min_N"] == pytest.approx(102.3)
     assert r["fm_target_max_N"] == pytest.approx(157.3)
     assert r["sigma_ratio"] == pytest.approx(30.0 / 130.0)
-    assert r["stat_min_N"] == pytest.approx(40.0)
+    assert r["f_stat_min_lp_N"] == pytest.approx(40.0)
     assert r["loss_percent"] == 0.0 and r["uplift_limit_mm"] == pytest.approx(100.0)
 
 
@@ -70,7 +70,7 @@ def test_statistical_minimum_fails_alone_when_sigma_limit_is_looser(ac):
     # minimum can only fail together with sigma. With a looser sigma limit it fails alone.
     loose = dataclasses.replace(ac, sigma_max_ratio=0.4)
     r = assess({**GOOD, "f_std_lp_N": 45.0}, loose)   # 130 - 135 = -5 N
-    assert r["passes_stat_min"] is False and r["stat_min_N"] == pytest.approx(-5.0)
+    assert r["passes_stat_min"] is False and r["f_stat_min_lp_N"] == pytest.approx(-5.0)
     assert all(v is True for k, v in verdicts(r).items() if k != "stat_min")
     both = assess({**GOOD, "f_std_lp_N": 45.0}, ac)
     assert both["passes_stat_min"] is False and both["passes_sigma"] is False
@@ -79,7 +79,7 @@ def test_statistical_minimum_fails_alone_when_sigma_limit_is_looser(ac):
 def test_statistical_minimum_is_strict(ac):
     loose = dataclasses.replace(ac, sigma_max_ratio=0.4)
     at_zero = assess({**GOOD, "f_mean_lp_N": 120.0, "f_std_lp_N": 40.0}, loose)  # exactly 0 N
-    assert at_zero["stat_min_N"] == 0.0 and at_zero["passes_stat_min"] is False
+    assert at_zero["f_stat_min_lp_N"] == 0.0 and at_zero["passes_stat_min"] is False
     above = assess({**GOOD, "f_mean_lp_N": 120.0, "f_std_lp_N": 39.9}, loose)
     assert above["passes_stat_min"] is True
 
@@ -239,7 +239,7 @@ def test_every_verdict_says_its_value_and_limit(ac):
 
 def test_fmax_is_reported_against_fm_plus_3_sigma_and_the_rigid_limit(ac):
     r = assess({**GOOD, "f_max_lp_N": 230.0}, ac)            # Fm + 3 sigma = 130 + 90 = 220 N
-    assert r["fmax_statistical_N"] == pytest.approx(220.0) and r["fmax_rigid_limit_N"] == 350.0
+    assert r["f_stat_max_lp_N"] == pytest.approx(220.0) and r["fmax_rigid_limit_N"] == 350.0
     assert r["fmax_within_statistical"] is False and r["passes_fmax"] is True and r["passes"] is True
     assert "Fmax 230.0 N > Fm + 3σ = 220.0 N" in describe(r)["fmax_within_statistical"]
     assert assess(GOOD, ac)["fmax_within_statistical"] is True

@@ -126,7 +126,7 @@ def test_sweep_store_resume_and_determinism(tmp_path):
     pd.testing.assert_frame_equal(df1.drop(columns=clock), df3.drop(columns=clock))
     # provenance and units in the columns
     for col in ("case_id", "config_json", "catstudy_version", "git_commit", "wall_time_s", "started_at_utc",
-                "pantograph.m1_kg", "catenary.messenger.tension_N", "dt_s", "speed_kmh"):
+                "pantograph.m1_kg", "catenary.messenger.tension_N", "solver.dt_s", "simulation.lowpass_hz", "speed_kmh"):
         assert col in df1.columns, col
     got = load(tmp_path / "a", model="NSWC", speed_kmh=250.0)
     assert len(got) == 1 and got["model"].iloc[0] == "NSWC"

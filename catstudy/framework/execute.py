@@ -48,7 +48,7 @@ def row_of(case: dict, stats: dict, steps: int, wall: float, started, provenance
     row = {"case_id": case["case_id"], "experiment": case["experiment"], "model": case["model"],
            **family.label_columns(case), "speed_kmh": float(case["speed_kmh"]), **stats}
     row.update(param_columns(case, memo))
-    row.update({"solver": case["solver"]["name"], "dt_s": float(case["solver"]["dt"]), "steps": int(steps),
+    row.update({"solver": case["solver"]["name"], "steps": int(steps),
                 **provenance,
                 "config_json": case.get("identity_json") or identity_json(case),
                 "started_at_utc": started.isoformat(), "finished_at_utc": datetime.now(timezone.utc).isoformat(),

@@ -169,12 +169,15 @@ def case_id(case: dict, memo: dict | None = None) -> str:
 
 @functools.lru_cache(maxsize=4096)
 def column_name(key: str, is_list: bool) -> str:
-    """The column of config key ``key`` with its unit (``pantograph.m1`` -> ``pantograph.m1_kg``)."""
+    """The column of config key ``key`` with its unit (``pantograph.m1`` -> ``pantograph.m1_kg``);
+    a key that ends in its unit keeps its name (``simulation.lowpass_hz``)."""
     leaf = key.split(".")[-1]
     unit = UNITS.get(".".join(key.split(".")[-2:])) or UNITS.get(leaf)
     if key.startswith("contact.") and leaf in ("stiffness", "damping"):
         unit = UNITS["contact." + leaf]
     if key.startswith("stiffness.points") and not is_list:
+        unit = None
+    if unit and leaf.lower().endswith(f"_{unit.lower()}"):  # the key names its unit already: lowpass_hz
         unit = None
     return f"{key}_{unit}" if unit else key
 

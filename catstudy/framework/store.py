@@ -38,6 +38,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 from ..errors import ParameterError
+from .names import current_name, current_names, with_former_names
 
 if TYPE_CHECKING:
     import pandas as pd
@@ -263,7 +264,7 @@ class Store:
         unless asked for."""
         import pandas as pd
 
-        wanted = None if columns is None else list(dict.fromkeys(columns))
+        wanted = None if columns is None else list(dict.fromkeys(map(current_name, columns)))
         read = None if wanted is None else list(dict.fromkeys([*KEY_COLUMNS, *wanted]))
         frames = self.snapshot(lambda f: _read_frame(f, read), experiment=experiment, model=model)
         if not frames:
@@ -313,15 +314,17 @@ SUMMARY_COLUMNS = ("experiment", "rows", "models", "physics_versions", "last_run
 
 
 def _read_frame(f: Path, columns=None) -> pd.DataFrame:
-    """A parquet file as pandas; ``columns``: only those of them the file has."""
+    """A parquet file as pandas, its columns under their current names (:mod:`.names`: a
+    file written before a rename reads as one written after); ``columns``: only those of
+    them the file has (under a current or a former name)."""
     import pandas as pd
 
     if columns is not None:
         import pyarrow.parquet as pq
 
         have = set(pq.read_schema(f).names)
-        columns = [c for c in columns if c in have]
-    return pd.read_parquet(f, columns=columns)
+        columns = [c for c in with_former_names(columns) if c in have]
+    return current_names(pd.read_parquet(f, columns=columns))
 
 
 def _file_summary(f: Path):
@@ -385,6 +388,8 @@ def load(path, columns=None, **filters) -> pd.DataFrame:
     ``columns``: only these (and the filtered ones), read from the files alone."""
     exp = filters["experiment"] if isinstance(filters.get("experiment"), str) else None
     model = filters["model"] if isinstance(filters.get("model"), str) else None
+    columns = None if columns is None else [current_name(c) for c in columns]
+    filters = {current_name(k): v for k, v in filters.items()}
     read = None if columns is None else [*columns, *filters]
     df = Store(path).load(experiment=exp, model=model, columns=read)
     if df.empty:

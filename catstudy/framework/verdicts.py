@@ -15,8 +15,10 @@ def assessment_columns(df: pd.DataFrame, criteria_cfg: dict) -> pd.DataFrame:
     (the limits not verified that a verdict of the row rests on, e.g. "Fm band") for every
     row of ``df``."""
     from ..assessment import assess_table, criteria_from_dict
+    from .names import current_names
 
     criteria = criteria_from_dict(criteria_cfg)
+    df = current_names(df)  # a table written before a rename: its statistics under their names, no copies
     cols = assess_table({c: df[c].to_numpy() for c in df.columns}, criteria)
     out = df.assign(**{k: v for k, v in cols.items() if k not in df.columns or k.startswith("passes")})
     texts = [_texts({k: cols[k][i] for k in cols}, criteria) for i in range(len(df))]

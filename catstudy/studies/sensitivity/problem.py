@@ -11,6 +11,7 @@ import numpy as np
 
 from ...errors import ParameterError
 from ...framework import grid
+from ...framework.names import RENAMED
 from ...hashing import digest
 from ...models import family_of, refuse_withheld
 
@@ -160,6 +161,8 @@ def check_outputs(outputs, cfg: dict, case: dict) -> tuple:
     for o in outputs:
         if o in known:
             continue
+        if o in RENAMED:
+            _fail("outputs", o, f"is now called {RENAMED[o]} (catstudy.framework.names.RENAMED)")
         filtered = {**case, "simulation": {**(case.get("simulation") or {}), "lowpass_hz": 20.0}}
         if o in family.columns(filtered) | set(RATIOS):
             _fail("outputs", o, "a 0-20 Hz output needs simulation.lowpass_hz (e.g. 20)")
