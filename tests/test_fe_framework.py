@@ -6,6 +6,7 @@ import pandas as pd
 import pytest
 
 from catstudy.errors import ParameterError
+from catstudy.framework.names import RENAMED
 from catstudy.framework.store import load
 from catstudy.framework.sweep import prepare, run_sweep
 from conftest import compose, run_cli
@@ -83,6 +84,7 @@ def test_fe_sweep_stores_resumes_and_draws(tmp_path):
         assert col in df.columns, col
     sweep = pd.read_parquet(tmp_path / "run" / "sweep.parquet")
     assert {"passes", "passes_sigma", "passes_mean_force"} <= set(sweep.columns)
+    assert not set(sweep.columns) & set(RENAMED)  # one name per quantity: no statistic copied under a second name
     assert len(list((tmp_path / "run" / "figures").glob("fe_FEPC_*kmh_*.png"))) == 2
     parts = sorted((tmp_path / "st").rglob("part-*.parquet"))
     run_cli(args[:-1] + [f"hydra.run.dir={tmp_path / 'run2'}"], cwd=tmp_path)

@@ -13,6 +13,7 @@ from hydra.errors import ConfigCompositionException
 from omegaconf.errors import ConfigKeyError, ValidationError
 
 from catstudy.framework import grid
+from catstudy.framework.names import RENAMED
 from catstudy.framework.store import load
 from catstudy.framework.execute import chunks
 from catstudy.framework.sweep import grid_steps, prepare, run_sweep
@@ -128,6 +129,7 @@ def test_sweep_store_resume_and_determinism(tmp_path):
     for col in ("case_id", "config_json", "catstudy_version", "git_commit", "wall_time_s", "started_at_utc",
                 "pantograph.m1_kg", "catenary.messenger.tension_N", "solver.dt_s", "simulation.lowpass_hz", "speed_kmh"):
         assert col in df1.columns, col
+    assert not set(df1.columns) & set(RENAMED)  # one name per quantity: no dt_s copy, no lowpass_hz_Hz
     got = load(tmp_path / "a", model="NSWC", speed_kmh=250.0)
     assert len(got) == 1 and got["model"].iloc[0] == "NSWC"
 
