@@ -62,6 +62,7 @@ def test_an_old_store_loads_under_the_current_names(tmp_path):
     # a former name asked for reads the current column, from old and new files alike
     got = load(tmp_path, columns=["sigma_N", "simulation.lowpass_hz_Hz"])
     assert list(got.columns) == ["f_std_lp_N", "simulation.lowpass_hz"] and got["f_std_lp_N"].tolist() == [30.0, 30.0]
+    assert got["simulation.lowpass_hz"].tolist() == [20.0, 20.0]  # the old file's, read under its former name
     assert sorted(load(tmp_path, dt_s=1e-4)["case_id"]) == ["c0", "c1"]
 
 
