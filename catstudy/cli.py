@@ -2,7 +2,8 @@
 
 Commands that compute (stiffness, simulate, sweep, report, optimize, assess) compose
 ``conf/catstudy.yaml`` with Hydra (``-m`` for multirun, anywhere on the line) and write into
-Hydra's run directory (``hydra.run.dir=DIR``); ``store`` inspects a result store.
+Hydra's run directory (``hydra.run.dir=DIR``); ``store`` inspects a result store, ``browse``
+serves a page over one.
 """
 from __future__ import annotations
 
@@ -14,6 +15,7 @@ HYDRA_COMMANDS = ("stiffness", "simulate", "sweep", "report", "optimize", "asses
 USAGE = """usage: catstudy {stiffness,simulate,sweep,report,optimize,assess,sensitivity} [key=value ...] [-m]
        catstudy <command> --help       its config groups, presets, main keys and examples
        catstudy store [list|verify] [STORE_PATH]
+       catstudy browse [STORE_PATH] [--port N]
        catstudy --version
 
   stiffness   nonsmooth k(x) of the catenary and its Eq. 10 fit (stiffness.parquet, Fig. 4)
@@ -24,6 +26,7 @@ USAGE = """usage: catstudy {stiffness,simulate,sweep,report,optimize,assess,sens
   assess      the EN 50367 / TSI assessment table of a stored sweep
   sensitivity a global sensitivity analysis (SALib: Sobol, Morris), e.g. experiment=sensitivity_pantograph
   store       list the experiments of a store (rows, physics versions), or verify every part
+  browse      a local web page over a store: plots, filters, the rows, verdicts, time series
 """
 
 
@@ -193,6 +196,10 @@ def main(argv=None) -> None:
         from .framework.store_cli import main as store_main
 
         sys.exit(store_main(argv))
+    if name == "browse":
+        from .browse.cli import main as browse_main
+
+        sys.exit(browse_main(argv))
     if name not in HYDRA_COMMANDS:
         print(f"catstudy: unknown command {name!r}\n{USAGE}", file=sys.stderr)
         sys.exit(2)
