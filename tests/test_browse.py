@@ -1,6 +1,7 @@
 """`catstudy browse`: its JSON API in-process (on a store written here, with known values),
 the command's help and refusals, its Ctrl-C, and the page in a real browser (Debian's
 chromium, headless) over the store of real sweeps."""
+import base64
 import json
 import os
 import shutil
@@ -8,6 +9,7 @@ import signal
 import subprocess
 import sys
 import threading
+import time
 import urllib.error
 import urllib.request
 from contextlib import contextmanager
@@ -228,31 +230,93 @@ def test_ctrl_c_stops_the_server_in_one_line(store):
 CHROMIUM = shutil.which("chromium") or "/usr/bin/chromium"
 
 
-def chromium(url, profile, *extra):
-    """The page's DOM after its scripts ran, from Debian's chromium, headless."""
-    if not os.access(CHROMIUM, os.X_OK):
-        pytest.fail("chromium is not installed: `apt-get install -y chromium` (.ci/run does it where it is absent)")
-    args = [CHROMIUM, "--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
-            "--disable-background-networking", "--disable-component-update", "--disable-sync",
-            f"--user-data-dir={profile}", "--virtual-time-budget=5000", *extra, "--dump-dom", url]
-    r = subprocess.run(args, capture_output=True, text=True, timeout=120)
-    assert r.returncode == 0 and 'data-ready="yes"' in r.stdout, r.stderr[-2000:] + r.stdout[-2000:]
-    return r.stdout
+class Chromium:
+    """Debian's chromium, headless, driven over its DevTools pipe (``--remote-debugging-pipe``:
+    JSON messages ending in a NUL byte, read on its fd 3, written on its fd 4): one browser
+    start and one load of Plotly.js for the whole test, the page then used as a person would."""
+
+    def __init__(self, profile, width=1400, height=1000):
+        if not os.access(CHROMIUM, os.X_OK):
+            pytest.fail("chromium is not installed: `apt-get install -y chromium` (.ci/run does it where it is absent)")
+        to_browser, self.send_fd = os.pipe()
+        self.recv_fd, from_browser = os.pipe()
+
+        def as_fds_3_and_4():
+            a, b = os.dup(to_browser), os.dup(from_browser)  # never 3 or 4 themselves: dup2 then makes them inheritable
+            os.dup2(a, 3)
+            os.dup2(b, 4)
+
+        self.proc = subprocess.Popen(
+            [CHROMIUM, "--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
+             "--disable-background-networking", "--disable-component-update", "--disable-sync",
+             f"--user-data-dir={profile}", f"--window-size={width},{height}", "--remote-debugging-pipe", "about:blank"],
+            stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, close_fds=False,
+            preexec_fn=as_fds_3_and_4)
+        os.close(to_browser)
+        os.close(from_browser)
+        self.calls, self.pending = 0, b""
+        page = next(t for t in self.call("Target.getTargets")["targetInfos"] if t["type"] == "page")
+        self.session = self.call("Target.attachToTarget", targetId=page["targetId"], flatten=True)["sessionId"]
+
+    def call(self, method, session=None, **params):
+        self.calls += 1
+        message = {"id": self.calls, "method": method, "params": params, **({"sessionId": session} if session else {})}
+        os.write(self.send_fd, json.dumps(message).encode() + b"\0")
+        while True:
+            while b"\0" not in self.pending:
+                chunk = os.read(self.recv_fd, 1 << 20)
+                assert chunk, f"chromium closed its pipe (exit {self.proc.poll()})"
+                self.pending += chunk
+            raw, self.pending = self.pending.split(b"\0", 1)
+            reply = json.loads(raw)
+            if reply.get("id") == self.calls:
+                assert "error" not in reply, (method, reply["error"])
+                return reply["result"]
+
+    def page(self, method, **params):
+        return self.call(method, self.session, **params)
+
+    def js(self, expression):
+        return self.page("Runtime.evaluate", expression=expression, returnByValue=True)["result"].get("value")
+
+    def wait(self, expression, timeout=60):
+        """The value of ``expression`` once it is true (the page's requests are asynchronous)."""
+        end = time.monotonic() + timeout
+        while (value := self.js(expression)) in (None, False, "") and time.monotonic() < end:
+            time.sleep(0.05)
+        assert value not in (None, False, ""), f"{expression}: still false; {self.js('document.body.innerText')[:3000]}"
+        return value
+
+    def screenshot(self, path):
+        path.write_bytes(base64.b64decode(self.page("Page.captureScreenshot", format="png")["data"]))
+
+    def close(self):
+        try:
+            self.call("Browser.close")
+            self.proc.wait(timeout=30)
+        finally:
+            if self.proc.poll() is None:
+                self.proc.kill()
+            os.close(self.send_fd)
+            os.close(self.recv_fd)
 
 
-def attribute(dom, element_id, name):
-    import re
-
-    tag = re.search(rf'<[^>]*\bid="{element_id}"[^>]*>', dom).group(0)
-    return re.search(rf'\b{name}="([^"]*)"', tag).group(1)
+def points(browser, other_than=None):
+    """The number of points the page drew (it writes it on the plot once Plotly has drawn)."""
+    script = 'document.getElementById("plot").dataset.points'
+    if other_than is not None:
+        return browser.wait(f'{script} !== "{other_than}" && {script}')
+    return browser.wait(script)
 
 
 @pytest.mark.slow
 def test_the_page_in_a_real_browser(tmp_path):
     """Real sweeps into a store (SSNC with its time series; SSWC as a second experiment) and
-    two FE-shaped rows for a verdict: the page lists the experiments, plots every point of
-    one, a filter in its address changes the count, a case's verdict and time series are
-    shown; a screenshot is saved."""
+    two FE-shaped rows for a verdict. The page, opened on a view with a filter in its address,
+    lists the experiments and plots the filtered points with a failing row's verdict and
+    reasons; the filter removed by a click, it plots every point of the experiment and keeps
+    the view in its address; a click on a 1-dof row shows "not assessed" and its time series.
+    A screenshot is saved."""
     smooth = ["stiffness=smooth", "stiffness.k_max=4600", "stiffness.k_min=2000", "simulation.spans=4",
               "simulation.transient_spans=2", "parallel.progress=false", "store.path=st"]
     run_cli(["sweep", "model=SSNC", "speeds_kmh=[100,150,200]", "store.timeseries=true", *smooth,
@@ -260,16 +324,24 @@ def test_the_page_in_a_real_browser(tmp_path):
     run_cli(["sweep", "model=SSWC", "speeds_kmh=[150,250]", "experiment_name=second", *smooth, "hydra.run.dir=run2"],
             cwd=tmp_path)
     Store(tmp_path / "st").write_frame(fe_rows("default"))
-    ssnc = Store(tmp_path / "st").load(experiment="default", model="SSNC")["case_id"].iloc[0]
     with serving(Browser(tmp_path / "st")) as url:
-        screenshot = tmp_path / "browse.png"
-        dom = chromium(f"{url}?experiment=default&case={ssnc}", tmp_path / "profile",
-                       f"--screenshot={screenshot}", "--window-size=1400,1000")
-        assert 'data-experiment="default"' in dom and 'data-experiment="second"' in dom
-        assert attribute(dom, "plot", "data-points") == "5" and "showing all 5 points" in dom
-        assert attribute(dom, "verdict", "data-verdict") == "not assessed"
-        assert int(attribute(dom, "timeseries", "data-samples")) > 100
-        assert screenshot.stat().st_size > 10_000
-        dom = chromium(f"{url}?experiment=default&f=model:FEPC&case=fe300&p=0", tmp_path / "profile")
-        assert attribute(dom, "plot", "data-points") == "2" and "the filters keep 2 of 5 rows" in dom
-        assert attribute(dom, "verdict", "data-verdict") == "FAILS" and "σ/Fm 0.400" in dom
+        browser = Chromium(tmp_path / "profile")
+        try:
+            browser.page("Page.navigate", url=f"{url}?experiment=default&f=model:FEPC&case=fe300&p=0")
+            assert browser.wait('document.body.dataset.ready') == "yes"
+            listed = browser.js('[...document.querySelectorAll("#experiments tbody tr")].map(r => r.dataset.experiment)')
+            assert listed == ["default", "second"]
+            assert points(browser) == "2" and "the filters keep 2 of 5 rows" in browser.js('document.body.innerText')
+            assert browser.js('document.getElementById("verdict").dataset.verdict') == "FAILS"
+            assert "σ/Fm 0.400" in browser.js('document.getElementById("criteria").innerText')
+            browser.screenshot(tmp_path / "browse.png")
+            browser.js('document.querySelector("#filters .chip button").click()')  # remove the filter
+            assert points(browser, other_than="2") == "5"
+            assert browser.js("location.search") == "?experiment=default&case=fe300&p=0"
+            browser.js('[...document.querySelectorAll("#rows tbody tr")].find(r => r.innerText.includes("SSNC")).click()')
+            assert browser.wait('document.getElementById("verdict").dataset.verdict === "not assessed"')
+            assert int(browser.wait('document.getElementById("timeseries").dataset.samples')) > 100
+            assert "&case=" in browser.js("location.search")
+        finally:
+            browser.close()
+    assert (tmp_path / "browse.png").stat().st_size > 10_000
