@@ -1,6 +1,7 @@
 """The layers of the package and the directions of their imports:
 
 physics (catenary, dynamics) <- models (the families) <- framework <- reports, studies <- commands <- cli
+                                                                 framework <- browse (the page over a store) <- cli
 
 Physics imports no framework library (Hydra, Optuna, joblib, Parquet, pandas); no layer
 imports one above it (lazy imports inside functions count); reports and studies do not
@@ -112,10 +113,11 @@ LAYERS = {
                           "catstudy.commands", "catstudy.cli", "catstudy.plotting", "catstudy.claims"),
     "catstudy.models": ("catstudy.framework", "catstudy.reports", "catstudy.studies", "catstudy.commands",
                         "catstudy.cli"),
-    "catstudy.framework": ("catstudy.reports", "catstudy.studies", "catstudy.commands", "catstudy.cli"),
-    "catstudy.reports": ("catstudy.studies", "catstudy.commands", "catstudy.cli"),
-    "catstudy.studies": ("catstudy.reports", "catstudy.commands", "catstudy.cli"),
+    "catstudy.framework": ("catstudy.reports", "catstudy.studies", "catstudy.commands", "catstudy.cli", "catstudy.browse"),
+    "catstudy.reports": ("catstudy.studies", "catstudy.commands", "catstudy.cli", "catstudy.browse"),
+    "catstudy.studies": ("catstudy.reports", "catstudy.commands", "catstudy.cli", "catstudy.browse"),
     "catstudy.commands": ("catstudy.cli",),
+    "catstudy.browse": ("catstudy.reports", "catstudy.studies", "catstudy.commands", "catstudy.cli"),
     "catstudy.startup": ("catstudy.models", "catstudy.framework", "catstudy.reports", "catstudy.studies",
                          "catstudy.commands", "catstudy.cli"),
     "catstudy.plotting": ("catstudy.models", "catstudy.framework", "catstudy.reports", "catstudy.studies",
