@@ -1,0 +1,113 @@
+"""Benchmark: `catstudy browse` on a large store. A synthetic store of ROWS rows (one
+experiment, two models, 40 statistics and 40 parameter columns, provenance strings) is
+written through Store.write_frame in PARTS part files in a scratch folder (removed after);
+then the JSON API's answers are timed in-process (first call: the columns read from the
+files; again: from memory) and the page's load in headless chromium (from the address
+opened to the plot drawn, as the page itself measures it).
+
+    python benchmarks/browse.py [ROWS] [PARTS]      (default 1000000 100)
+"""
+import re
+import shutil
+import subprocess
+import sys
+import tempfile
+import threading
+import time
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from _common import Record
+
+from catstudy.browse.data import Browser
+from catstudy.browse.server import BrowseServer
+from catstudy.framework.store import Store
+
+
+def part(start: int, n: int) -> pd.DataFrame:
+    rng = np.random.default_rng(start)
+    i = np.arange(start, start + n)
+    cols = {"case_id": [f"{k:016x}" for k in i], "experiment": "big", "model": np.where(i % 2, "NSWC", "SSNC"),
+            "model_family": "1dof", "speed_kmh": 100.0 + (i % 250), "physics_version": "bench",
+            "git_commit": "0" * 40, "config_json": [f'{{"case": {k}, "pantograph": {{"c1": {k % 97}}}}}' for k in i],
+            "started_at_utc": "2026-12-22T00:00:00+00:00", "finished_at_utc": "2026-12-22T00:00:01+00:00"}
+    for j in range(40):
+        cols[f"stat_{j}_N"] = rng.normal(100.0, 10.0, n)
+    cols["f_std_lp_N"], cols["f_max_N"] = rng.normal(20.0, 5.0, n), rng.normal(150.0, 20.0, n)
+    for j in range(40):
+        cols[f"pantograph.p{j}_kg"] = np.full(n, float(j)) if j else (i % 7).astype(float)
+    return pd.DataFrame(cols)
+
+
+def timed(rec: Record, label: str, call):
+    t0 = time.perf_counter()
+    out = call()
+    rec.say(f"{label}: {time.perf_counter() - t0:.3f} s")
+    return out
+
+
+def page_load(url: str, profile: str) -> str:
+    chromium = shutil.which("chromium")
+    if chromium is None:
+        return "chromium absent"
+    args = [chromium, "--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
+            "--disable-background-networking", "--disable-component-update", "--disable-sync",
+            f"--user-data-dir={profile}", "--virtual-time-budget=10000", "--dump-dom", url]
+    t0 = time.perf_counter()
+    dom = subprocess.run(args, capture_output=True, text=True, timeout=300).stdout
+    wall = time.perf_counter() - t0
+    ready = re.search(r'data-ready-ms="(\d+)"', dom)
+    shown = re.search(r'id="plot-note"[^>]*>([^<]*)<', dom)
+    return (f"plot drawn {int(ready.group(1)) / 1000:.2f} s after the address was opened "
+            f"(chromium start to exit {wall:.2f} s): {shown.group(1) if shown else '?'}") if ready else "not ready"
+
+
+def main():
+    rows = int(sys.argv[1]) if len(sys.argv) > 1 else 1_000_000
+    parts = int(sys.argv[2]) if len(sys.argv) > 2 else 100
+    rec = Record("browse", "catstudy browse on a large store")
+    scratch = Path(tempfile.mkdtemp(prefix="catstudy-browse-bench-"))
+    try:
+        store = Store(scratch / "store")
+        per = rows // parts
+        t0 = time.perf_counter()
+        for k in range(parts):
+            store.write_frame(part(k * per, per))
+        size = sum(f.stat().st_size for f in store.part_files()) / 1e6
+        rec.say(f"store: {per * parts} rows, 1 experiment, {parts} part files, {size:.0f} MB, "
+                f"{len(part(0, 1).columns)} columns (written in {time.perf_counter() - t0:.1f} s)")
+        b = timed(rec, "Browser(store)", lambda: Browser(store.path))
+        q = {"experiment": ["big"]}
+        timed(rec, "api/experiments, first (Store.summary)", lambda: b.experiments())
+        timed(rec, "api/experiments, again", lambda: b.experiments())
+        timed(rec, "api/columns, first (the keys read, deduplicated)", lambda: b.columns(q))
+        p = timed(rec, "api/points, first (x, y, colour read)", lambda: b.points(q))
+        rec.say(f"  {p['note']}")
+        timed(rec, "api/points, again", lambda: b.points(q))
+        f = timed(rec, "api/points model:NSWC, speed_kmh:150..200", lambda: b.points(
+            {**q, "f": ["model:NSWC", "speed_kmh:150..200"]}))
+        rec.say(f"  {f['note']}")
+        timed(rec, "api/points coloured by a parameter (one more column read)", lambda: b.points(
+            {**q, "color": ["pantograph.p0_kg"]}))
+        timed(rec, "api/rows sorted by f_max_N, descending (first page)", lambda: b.rows(
+            {**q, "sort": ["f_max_N"], "desc": ["1"]}))
+        timed(rec, "api/rows searched for a case id", lambda: b.rows({**q, "q": ["00000000000f4"]}))
+        timed(rec, "api/case (its part file read whole)", lambda: b.case({**q, "case": [f"{rows // 2:016x}"]}))
+        server = BrowseServer(Browser(store.path), 0)
+        threading.Thread(target=server.serve_forever, daemon=True).start()
+        try:
+            profile = str(scratch / "profile")
+            rec.say(f"page, a fresh server and browser profile: {page_load(server.url + '?experiment=big', profile)}")
+            rec.say(f"page again (server and browser caches warm): {page_load(server.url + '?experiment=big', profile)}")
+        finally:
+            server.shutdown()
+            server.server_close()
+    finally:
+        shutil.rmtree(scratch, ignore_errors=True)
+    rec.save()
+
+
+if __name__ == "__main__":
+    main()
