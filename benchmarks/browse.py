@@ -3,13 +3,11 @@ experiment, two models, 40 statistics and 40 parameter columns, provenance strin
 written through Store.write_frame in PARTS part files in a scratch folder (removed after);
 then the JSON API's answers are timed in-process (first call: the columns read from the
 files; again: from memory) and the page's load in headless chromium (from the address
-opened to the plot drawn, as the page itself measures it).
+opened to the page ready: plot drawn, table and case filled).
 
     python benchmarks/browse.py [ROWS] [PARTS]      (default 1000000 100)
 """
-import re
 import shutil
-import subprocess
 import sys
 import tempfile
 import threading
@@ -19,7 +17,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from _common import Record
+from _common import REPO, Record
 
 from catstudy.browse.data import Browser
 from catstudy.browse.server import BrowseServer
@@ -44,24 +42,25 @@ def part(start: int, n: int) -> pd.DataFrame:
 def timed(rec: Record, label: str, call):
     t0 = time.perf_counter()
     out = call()
-    rec.say(f"{label}: {time.perf_counter() - t0:.3f} s")
+    seconds = time.perf_counter() - t0
+    rec.say(f"{label}: {seconds:.3f} s")
+    rec.value(label, seconds)
     return out
 
 
-def page_load(url: str, profile: str) -> str:
-    chromium = shutil.which("chromium")
-    if chromium is None:
-        return "chromium absent"
-    args = [chromium, "--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
-            "--disable-background-networking", "--disable-component-update", "--disable-sync",
-            f"--user-data-dir={profile}", "--virtual-time-budget=10000", "--dump-dom", url]
-    t0 = time.perf_counter()
-    dom = subprocess.run(args, capture_output=True, text=True, timeout=300).stdout
-    wall = time.perf_counter() - t0
-    ready = re.search(r'data-ready-ms="(\d+)"', dom)
-    shown = re.search(r'id="plot-note"[^>]*>([^<]*)<', dom)
-    return (f"plot drawn {int(ready.group(1)) / 1000:.2f} s after the address was opened "
-            f"(chromium start to exit {wall:.2f} s): {shown.group(1) if shown else '?'}") if ready else "not ready"
+def page_loads(url: str, profile: str) -> list:
+    """Seconds from the address opened to the page ready (plot drawn, table and case filled),
+    twice, in one headless chromium (tests/chromium.py)."""
+    if shutil.which("chromium") is None:
+        return []
+    sys.path.insert(0, str(REPO / "tests"))
+    from chromium import Chromium
+
+    browser = Chromium(profile)
+    try:
+        return [browser.open(url, timeout=300) for _ in range(2)]
+    finally:
+        browser.close()
 
 
 def main():
@@ -98,12 +97,15 @@ def main():
         server = BrowseServer(Browser(store.path), 0)
         threading.Thread(target=server.serve_forever, daemon=True).start()
         try:
-            profile = str(scratch / "profile")
-            rec.say(f"page, a fresh server and browser profile: {page_load(server.url + '?experiment=big', profile)}")
-            rec.say(f"page again (server and browser caches warm): {page_load(server.url + '?experiment=big', profile)}")
+            loads = page_loads(f"{server.url}?experiment=big&case={rows // 2:016x}", str(scratch / "profile"))
         finally:
             server.shutdown()
             server.server_close()
+        rec.say("page (a case open), a fresh server and browser: " + (f"ready {loads[0]:.2f} s after the address was "
+                f"opened; again (the columns in the server's memory, Plotly.js in the browser's cache): {loads[1]:.2f} s"
+                if loads else "chromium absent"))
+        rec.value("page_first_s", loads[0] if loads else None)
+        rec.value("page_again_s", loads[1] if loads else None)
     finally:
         shutil.rmtree(scratch, ignore_errors=True)
     rec.save()

@@ -1,15 +1,12 @@
 """`catstudy browse`: its JSON API in-process (on a store written here, with known values),
 the command's help and refusals, its Ctrl-C, and the page in a real browser (Debian's
 chromium, headless) over the store of real sweeps."""
-import base64
 import json
 import os
-import shutil
 import signal
 import subprocess
 import sys
 import threading
-import time
 import urllib.error
 import urllib.request
 from contextlib import contextmanager
@@ -22,6 +19,7 @@ from catstudy.browse.data import Browser
 from catstudy.browse.server import BrowseServer
 from catstudy.errors import ParameterError
 from catstudy.framework.store import Store
+from chromium import Chromium
 from conftest import run_cli
 
 N = 400  #: rows of the experiment "grid"
@@ -227,80 +225,6 @@ def test_ctrl_c_stops_the_server_in_one_line(store):
         "interrupted: catstudy browse stopped (it only reads the store: nothing to save)"], err
 
 
-CHROMIUM = shutil.which("chromium") or "/usr/bin/chromium"
-
-
-class Chromium:
-    """Debian's chromium, headless, driven over its DevTools pipe (``--remote-debugging-pipe``:
-    JSON messages ending in a NUL byte, read on its fd 3, written on its fd 4): one browser
-    start and one load of Plotly.js for the whole test, the page then used as a person would."""
-
-    def __init__(self, profile, width=1400, height=1000):
-        if not os.access(CHROMIUM, os.X_OK):
-            pytest.fail("chromium is not installed: `apt-get install -y chromium` (.ci/run does it where it is absent)")
-        to_browser, self.send_fd = os.pipe()
-        self.recv_fd, from_browser = os.pipe()
-
-        def as_fds_3_and_4():
-            a, b = os.dup(to_browser), os.dup(from_browser)  # never 3 or 4 themselves: dup2 then makes them inheritable
-            os.dup2(a, 3)
-            os.dup2(b, 4)
-
-        self.proc = subprocess.Popen(
-            [CHROMIUM, "--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
-             "--disable-background-networking", "--disable-component-update", "--disable-sync",
-             f"--user-data-dir={profile}", f"--window-size={width},{height}", "--remote-debugging-pipe", "about:blank"],
-            stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, close_fds=False,
-            preexec_fn=as_fds_3_and_4)
-        os.close(to_browser)
-        os.close(from_browser)
-        self.calls, self.pending = 0, b""
-        page = next(t for t in self.call("Target.getTargets")["targetInfos"] if t["type"] == "page")
-        self.session = self.call("Target.attachToTarget", targetId=page["targetId"], flatten=True)["sessionId"]
-
-    def call(self, method, session=None, **params):
-        self.calls += 1
-        message = {"id": self.calls, "method": method, "params": params, **({"sessionId": session} if session else {})}
-        os.write(self.send_fd, json.dumps(message).encode() + b"\0")
-        while True:
-            while b"\0" not in self.pending:
-                chunk = os.read(self.recv_fd, 1 << 20)
-                assert chunk, f"chromium closed its pipe (exit {self.proc.poll()})"
-                self.pending += chunk
-            raw, self.pending = self.pending.split(b"\0", 1)
-            reply = json.loads(raw)
-            if reply.get("id") == self.calls:
-                assert "error" not in reply, (method, reply["error"])
-                return reply["result"]
-
-    def page(self, method, **params):
-        return self.call(method, self.session, **params)
-
-    def js(self, expression):
-        return self.page("Runtime.evaluate", expression=expression, returnByValue=True)["result"].get("value")
-
-    def wait(self, expression, timeout=60):
-        """The value of ``expression`` once it is true (the page's requests are asynchronous)."""
-        end = time.monotonic() + timeout
-        while (value := self.js(expression)) in (None, False, "") and time.monotonic() < end:
-            time.sleep(0.05)
-        assert value not in (None, False, ""), f"{expression}: still false; {self.js('document.body.innerText')[:3000]}"
-        return value
-
-    def screenshot(self, path):
-        path.write_bytes(base64.b64decode(self.page("Page.captureScreenshot", format="png")["data"]))
-
-    def close(self):
-        try:
-            self.call("Browser.close")
-            self.proc.wait(timeout=30)
-        finally:
-            if self.proc.poll() is None:
-                self.proc.kill()
-            os.close(self.send_fd)
-            os.close(self.recv_fd)
-
-
 def points(browser, other_than=None):
     """The number of points the page drew (it writes it on the plot once Plotly has drawn)."""
     script = 'document.getElementById("plot").dataset.points'
@@ -327,8 +251,7 @@ def test_the_page_in_a_real_browser(tmp_path):
     with serving(Browser(tmp_path / "st")) as url:
         browser = Chromium(tmp_path / "profile")
         try:
-            browser.page("Page.navigate", url=f"{url}?experiment=default&f=model:FEPC&case=fe300&p=0")
-            assert browser.wait('document.body.dataset.ready') == "yes"
+            browser.open(f"{url}?experiment=default&f=model:FEPC&case=fe300&p=0")
             listed = browser.js('[...document.querySelectorAll("#experiments tbody tr")].map(r => r.dataset.experiment)')
             assert listed == ["default", "second"]
             assert points(browser) == "2" and "the filters keep 2 of 5 rows" in browser.js('document.body.innerText')

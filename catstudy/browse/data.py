@@ -393,14 +393,18 @@ class Browser:
         return out
 
     def sample(self, rows: np.ndarray, y: np.ndarray) -> np.ndarray:
+        """At most ``max_points`` of ``rows``: the EXTREMES lowest and highest y, and a draw
+        (seeded: the same view shows the same points) from the others."""
         if rows.size <= self.max_points:
             return rows
         k = min(EXTREMES, self.max_points // 4)
-        order = np.argsort(y[rows], kind="stable")
-        extremes = np.concatenate([rows[order[:k]], rows[order[-k:]]])
-        rest = np.setdiff1d(rows, extremes, assume_unique=True)
-        drawn = np.random.default_rng(0).choice(rest, self.max_points - extremes.size, replace=False)
-        return np.sort(np.concatenate([extremes, drawn]))
+        values = y[rows]
+        keep = np.zeros(rows.size, bool)
+        keep[np.argpartition(values, k)[:k]] = True
+        keep[np.argpartition(values, -k)[-k:]] = True
+        rest = np.flatnonzero(~keep)
+        keep[np.random.default_rng(0).choice(rest, self.max_points - int(keep.sum()), replace=False)] = True
+        return rows[keep]
 
     @staticmethod
     def colours(values: pd.Series | None, kind: str | None, shown: np.ndarray, matched: np.ndarray) -> dict:
@@ -431,23 +435,25 @@ class Browser:
         shown = [c for c in ("case_id", *TABLE, view.x, view.y, view.color, *[n for n, _ in view.filters])
                  if c and c in data.kinds]
         shown = list(dict.fromkeys(shown))
-        frame = pd.DataFrame(data.columns(shown)).iloc[np.flatnonzero(self.mask(data, view.filters))]
+        cols = data.columns(shown)
+        rows = np.flatnonzero(self.mask(data, view.filters))
         q = one(query, "q").strip()
         if q:
-            texts = [c for c in shown if data.kinds[c] in ("text", "bool")]
-            hit = np.zeros(len(frame), bool)
-            for c in texts:
-                hit |= frame[c].astype(str).str.contains(q, case=False, regex=False).to_numpy()
-            frame = frame[hit]
+            hit = np.zeros(rows.size, bool)
+            for c in (c for c in shown if data.kinds[c] in ("text", "bool")):
+                hit |= cols[c].iloc[rows].astype(str).str.contains(q, case=False, regex=False).to_numpy()
+            rows = rows[hit]
         sort = one(query, "sort")
         if sort:
             if sort not in shown:
                 raise refuse_name("sort", sort, shown, "column of the table")
-            frame = frame.sort_values(sort, ascending=one(query, "desc") != "1", na_position="last", kind="stable")
+            ordered = cols[sort].iloc[rows].sort_values(ascending=one(query, "desc") != "1", na_position="last",
+                                                        kind="stable")
+            rows = ordered.index.to_numpy()  # the columns' index is the row number
         offset = count(query, "offset", 0)
         limit = count(query, "limit", PAGE_ROWS, 1, PAGE_ROWS_MAX)
-        page = frame.iloc[offset:offset + limit]
-        return {"experiment": view.experiment, "columns": shown, "matched": len(frame), "offset": offset,
+        page = pd.DataFrame({c: cols[c].iloc[rows[offset:offset + limit]].reset_index(drop=True) for c in shown})
+        return {"experiment": view.experiment, "columns": shown, "matched": int(rows.size), "offset": offset,
                 "rows": [[plain(v) for v in r] for r in page.itertuples(index=False)],
                 "pantographs": plain_list(page["pantograph_index"]) if "pantograph_index" in page else None}
 
