@@ -241,7 +241,9 @@ class Browser:
         self.assessment, self.criteria_cfg = assessment, load_criteria(assessment)
         self.runs = [Path(r) for r in runs]
         self.max_points = max_points
-        self.lock = threading.RLock()  # rows_of may ask summary() for the names
+        self.lock = threading.Lock()  # over self.building
+        self.building: dict = {}  # experiment -> the lock of its reader
+        self.summarising = threading.Lock()
         self.infos: dict = {}  # part file -> PartInfo (part files are never rewritten)
         self.cached: dict = {}  # experiment -> ExperimentRows of its current files
         self.summary_of: tuple = ((), None)  # (part files, Store.summary())
@@ -257,8 +259,12 @@ class Browser:
         return self.infos[f]
 
     def rows_of(self, experiment: str) -> ExperimentRows:
+        """The experiment's rows, read again when its part files changed (one reader at a
+        time per experiment; other experiments and the summary meanwhile go on)."""
         files = self.store.part_files(experiment=experiment)
         with self.lock:
+            building = self.building.setdefault(experiment, threading.Lock())
+        with building:
             cached = self.cached.get(experiment)
             if cached is not None and cached.files == files:
                 return cached
@@ -270,8 +276,9 @@ class Browser:
             return rows
 
     def summary(self) -> pd.DataFrame:
+        """:meth:`Store.summary`, again only when the part files changed."""
         files = self.store.part_files()
-        with self.lock:
+        with self.summarising:
             if self.summary_of[0] != files or self.summary_of[1] is None:
                 self.summary_of = (files, self.store.summary())
             return self.summary_of[1]
