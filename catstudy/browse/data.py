@@ -95,9 +95,9 @@ class ExperimentRows:
         self.store, self.experiment, self.files, self.infos = store, experiment, files, infos
         frames = []
         for k, (f, info) in enumerate(zip(files, infos)):
-            df = store.read_part(f, columns=[c for c in KEYS if c in info.kinds])
-            if df is not None:
-                frames.append(df.assign(part_number=k, row_number=np.arange(len(df))))
+            df = store.read_part(f, columns=[c for c in KEYS if c in info.kinds and c != "experiment"])
+            if df is not None:  # the experiment is the partition's: not read
+                frames.append(df.assign(experiment=experiment, part_number=k, row_number=np.arange(len(df))))
         keys = one_row_each(pd.concat(frames, ignore_index=True)) if frames else pd.DataFrame(
             {"part_number": [], "row_number": []})
         self.part, self.row = keys["part_number"].to_numpy(int), keys["row_number"].to_numpy(int)
