@@ -5,7 +5,9 @@ then the JSON API's answers are timed in-process (first call: the columns read f
 files; again: from memory) and the page's load in headless chromium (from the address
 opened to the page ready: plot drawn, table and case filled).
 
-    python benchmarks/browse.py [ROWS] [PARTS]      (default 1000000 100)
+    python benchmarks/browse.py [ROWS] [PARTS,...]      (default 1000000 100,4)
+
+100 part files stand for a store as sweeps leave it; 4 for one whose partition was compacted.
 """
 import shutil
 import sys
@@ -63,49 +65,56 @@ def page_loads(url: str, profile: str) -> list:
         browser.close()
 
 
+def measure(rec: Record, rows: int, parts: int, scratch: Path) -> None:
+    store = Store(scratch / f"store-{parts}")
+    per = rows // parts
+    t0 = time.perf_counter()
+    for k in range(parts):
+        store.write_frame(part(k * per, per))
+    size = sum(f.stat().st_size for f in store.part_files()) / 1e6
+    rec.say(f"store: {per * parts} rows, 1 experiment, {parts} part files, {size:.0f} MB, "
+            f"{len(part(0, 1).columns)} columns (written in {time.perf_counter() - t0:.1f} s)")
+    b = timed(rec, f"{parts} parts: Browser(store)", lambda: Browser(store.path))
+    q = {"experiment": ["big"]}
+    timed(rec, f"{parts} parts: api/experiments, first (Store.summary)", lambda: b.experiments())
+    timed(rec, f"{parts} parts: api/experiments, again", lambda: b.experiments())
+    timed(rec, f"{parts} parts: api/columns, first (the keys read, deduplicated)", lambda: b.columns(q))
+    p = timed(rec, f"{parts} parts: api/points, first (x, y, colour read)", lambda: b.points(q))
+    rec.say(f"  {p['note']}")
+    timed(rec, f"{parts} parts: api/points, again", lambda: b.points(q))
+    f = timed(rec, f"{parts} parts: api/points model:NSWC, speed_kmh:150..200", lambda: b.points(
+        {**q, "f": ["model:NSWC", "speed_kmh:150..200"]}))
+    rec.say(f"  {f['note']}")
+    timed(rec, f"{parts} parts: api/points coloured by a parameter (one more column read)", lambda: b.points(
+        {**q, "color": ["pantograph.p0_kg"]}))
+    timed(rec, f"{parts} parts: api/rows sorted by f_max_N, descending (first page, 5 more columns read)",
+          lambda: b.rows({**q, "sort": ["f_max_N"], "desc": ["1"]}))
+    timed(rec, f"{parts} parts: api/rows sorted by f_std_lp_N (from memory)", lambda: b.rows({**q, "sort": ["f_std_lp_N"]}))
+    timed(rec, f"{parts} parts: api/rows searched for a case id", lambda: b.rows({**q, "q": ["00000000000f4"]}))
+    timed(rec, f"{parts} parts: api/case (its part file read whole)", lambda: b.case({**q, "case": [f"{rows // 2:016x}"]}))
+    server = BrowseServer(Browser(store.path), 0)
+    threading.Thread(target=server.serve_forever, daemon=True).start()
+    try:
+        loads = page_loads(f"{server.url}?experiment=big&case={rows // 2:016x}", str(scratch / f"profile-{parts}"))
+    finally:
+        server.shutdown()
+        server.server_close()
+    rec.say(f"{parts} parts: page (a case open), a fresh server and browser: " + (
+        f"ready {loads[0]:.2f} s after the address was opened; again (the columns in the server's memory, "
+        f"Plotly.js in the browser's cache): {loads[1]:.2f} s" if loads else "chromium absent"))
+    rec.value(f"{parts} parts: page first", loads[0] if loads else None)
+    rec.value(f"{parts} parts: page again", loads[1] if loads else None)
+    shutil.rmtree(store.path)
+
+
 def main():
     rows = int(sys.argv[1]) if len(sys.argv) > 1 else 1_000_000
-    parts = int(sys.argv[2]) if len(sys.argv) > 2 else 100
+    layouts = [int(n) for n in (sys.argv[2] if len(sys.argv) > 2 else "100,4").split(",")]
     rec = Record("browse", "catstudy browse on a large store")
     scratch = Path(tempfile.mkdtemp(prefix="catstudy-browse-bench-"))
     try:
-        store = Store(scratch / "store")
-        per = rows // parts
-        t0 = time.perf_counter()
-        for k in range(parts):
-            store.write_frame(part(k * per, per))
-        size = sum(f.stat().st_size for f in store.part_files()) / 1e6
-        rec.say(f"store: {per * parts} rows, 1 experiment, {parts} part files, {size:.0f} MB, "
-                f"{len(part(0, 1).columns)} columns (written in {time.perf_counter() - t0:.1f} s)")
-        b = timed(rec, "Browser(store)", lambda: Browser(store.path))
-        q = {"experiment": ["big"]}
-        timed(rec, "api/experiments, first (Store.summary)", lambda: b.experiments())
-        timed(rec, "api/experiments, again", lambda: b.experiments())
-        timed(rec, "api/columns, first (the keys read, deduplicated)", lambda: b.columns(q))
-        p = timed(rec, "api/points, first (x, y, colour read)", lambda: b.points(q))
-        rec.say(f"  {p['note']}")
-        timed(rec, "api/points, again", lambda: b.points(q))
-        f = timed(rec, "api/points model:NSWC, speed_kmh:150..200", lambda: b.points(
-            {**q, "f": ["model:NSWC", "speed_kmh:150..200"]}))
-        rec.say(f"  {f['note']}")
-        timed(rec, "api/points coloured by a parameter (one more column read)", lambda: b.points(
-            {**q, "color": ["pantograph.p0_kg"]}))
-        timed(rec, "api/rows sorted by f_max_N, descending (first page)", lambda: b.rows(
-            {**q, "sort": ["f_max_N"], "desc": ["1"]}))
-        timed(rec, "api/rows searched for a case id", lambda: b.rows({**q, "q": ["00000000000f4"]}))
-        timed(rec, "api/case (its part file read whole)", lambda: b.case({**q, "case": [f"{rows // 2:016x}"]}))
-        server = BrowseServer(Browser(store.path), 0)
-        threading.Thread(target=server.serve_forever, daemon=True).start()
-        try:
-            loads = page_loads(f"{server.url}?experiment=big&case={rows // 2:016x}", str(scratch / "profile"))
-        finally:
-            server.shutdown()
-            server.server_close()
-        rec.say("page (a case open), a fresh server and browser: " + (f"ready {loads[0]:.2f} s after the address was "
-                f"opened; again (the columns in the server's memory, Plotly.js in the browser's cache): {loads[1]:.2f} s"
-                if loads else "chromium absent"))
-        rec.value("page_first_s", loads[0] if loads else None)
-        rec.value("page_again_s", loads[1] if loads else None)
+        for parts in layouts:
+            measure(rec, rows, parts, scratch)
     finally:
         shutil.rmtree(scratch, ignore_errors=True)
     rec.save()
