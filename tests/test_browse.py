@@ -268,3 +268,20 @@ def test_the_page_in_a_real_browser(tmp_path):
         finally:
             browser.close()
     assert (tmp_path / "browse.png").stat().st_size > 10_000
+
+
+def test_the_readme_browse_lines_parse_as_printed():
+    """The README shows `catstudy browse` in text blocks (it serves until Ctrl-C, so the tour's
+    test does not run it): each line parses with the command's options as printed."""
+    import re
+    import shlex
+
+    from catstudy.browse.cli import parser
+    from conftest import REPO
+
+    lines = [line.split("  #")[0] for block in re.findall(r"```text\n(.*?)```", (REPO / "README.md").read_text(), re.S)
+             for line in block.splitlines() if line.startswith("catstudy browse")]
+    assert lines
+    for line in lines:
+        args = parser().parse_args(shlex.split(line)[2:])
+        assert args.store == "results/"
