@@ -201,7 +201,7 @@ def test_help_and_refusals_of_the_command(tmp_path):
                         ([".", "--port", "http"], "catstudy browse: invalid configuration: --port='http': must be"),
                         ([".", "--assessment", "ac25"], "catstudy browse: invalid configuration: --assessment='ac25'"),
                         ([".", "--bogus"], "catstudy browse: unrecognized arguments: --bogus")):
-        r = run_cli(["browse", *args], cwd=tmp_path, check=False)
+        r = run_cli(["browse", *args], cwd=tmp_path, check=False, timeout=60)  # a refusal missed would serve on
         assert r.returncode == 2 and r.stderr.startswith(start) and len(r.stderr.strip().splitlines()) == 1, r.stderr
         assert r.stdout == ""
     assert "browse" in run_cli(["--help"], cwd=tmp_path).stdout
