@@ -337,7 +337,7 @@ def _file_summary(f: Path):
         keys = table["case_id"].cast(pa.large_string())
         if "pantograph_index" in names:
             pantograph = table["pantograph_index"].cast(pa.large_string()).fill_null("")
-            keys = pc.binary_join_element_wise(keys, pantograph, ":")
+            keys = pc.binary_join_element_wise(keys, pantograph, pa.scalar(":", pa.large_string()))  # one string type
         versions = set(pc.unique(table["physics_version"]).to_pylist()) if "physics_version" in names else set()
         last = _largest("finished_at_utc", pf) if "finished_at_utc" in names else None
     return f, keys, {"(none)" if v is None else v for v in versions} or {"(none)"}, last or "(none)"
