@@ -276,3 +276,15 @@ def test_a_damaged_compacted_file_is_quarantined_and_its_cases_recomputed(tmp_pa
     assert not victim.exists() and len(list((tmp_path / "quarantine").rglob("compact-*.parquet"))) == 1
     cols = ["case_id", "f_max_N", "f_std_N"]
     pd.testing.assert_frame_equal(df1[cols], df2[cols])
+
+
+def test_the_summary_counts_the_rows_of_several_pantographs_and_quarantines_nothing(tmp_path):
+    """FE rows (one per pantograph) key on case_id:pantograph_index: the key join takes the
+    string types pyarrow reads back (a plain ':' separator was refused and every FE part file
+    was quarantined)."""
+    st = Store(tmp_path / "s")
+    fe = _part(0, rows=5, model="FEPC")
+    st.write_frame(pd.concat([fe.assign(pantograph_index=0), fe.assign(pantograph_index=1)], ignore_index=True))
+    summary = st.summary()
+    assert int(summary["rows"].sum()) == 10
+    assert not (tmp_path / "s" / "quarantine").exists()
