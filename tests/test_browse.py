@@ -146,6 +146,13 @@ def test_a_cases_time_series_figures_and_the_studies_of_the_store(store, browser
     assert ts["samples"] == 50_000 and ts["step"] == 3 and len(ts["columns"]["f_N_0"]) == 16_667
     with pytest.raises(ParameterError, match="^case='fe250': no time series stored"):
         browser.timeseries(q(case="fe250"))
+    outside = store.parent / "secret.parquet"  # a path or a pattern never reaches the disk
+    pd.DataFrame({"x": [1.0]}).to_parquet(outside)
+    for bad in ("../../secret", "*", "fe3[0]0"):
+        with pytest.raises(ParameterError, match=r"^case=.*: is not a case id"):
+            browser.timeseries(q(case=bad))
+        with pytest.raises(ParameterError, match=r"^case=.*: is not a case id"):
+            browser.figures(bad)
     figure = store.parent / "outputs" / "sweep" / "t" / "figures" / "fe_FEPC_300kmh_fe300.png"
     figure.parent.mkdir(parents=True)
     figure.write_bytes(b"\x89PNG")
@@ -190,6 +197,9 @@ def test_the_server_answers_json_and_refuses_a_bad_query_with_status_400(browser
         assert status == 200 and b'src="plotly.min.js"' in body and b"https://" not in body  # nothing from the network
         status, body = get(url + "plotly.min.js")
         assert status == 200 and len(body) > 1_000_000
+        request = urllib.request.Request(url + "api/experiments", headers={"Host": "rebound.example:80"})
+        status, body = get(request)  # a page of another name that resolves here (DNS rebinding)
+        assert status == 403 and b"127.0.0.1 and localhost only" in body
 
 
 def test_help_and_refusals_of_the_command(tmp_path):

@@ -288,3 +288,19 @@ def test_the_summary_counts_the_rows_of_several_pantographs_and_quarantines_noth
     summary = st.summary()
     assert int(summary["rows"].sum()) == 10
     assert not (tmp_path / "s" / "quarantine").exists()
+
+
+@pytest.mark.parametrize("error", [MemoryError("no memory"), ValueError("a bug of the reader")])
+def test_an_error_that_is_not_damage_quarantines_nothing(tmp_path, error):
+    """A sound file whose reader fails (a bug, the machine out of memory) stays where it is and
+    the error is raised: only a file that no plain decode reads is moved to quarantine."""
+    st = Store(tmp_path / "s")
+    (f,) = st.write_frame(_part(0))
+
+    def failing(_):
+        raise error
+
+    with pytest.raises(type(error)):
+        st.read_checked(f, failing)
+    assert f.exists() and not (tmp_path / "s" / "quarantine").exists()
+    assert len(st.load()) == ROWS

@@ -23,7 +23,7 @@ import numpy as np
 import pandas as pd
 
 from ..errors import ParameterError
-from ..framework.store import Store, load_timeseries, one_row_each
+from ..framework.store import CASE_ID, Store, load_timeseries, one_row_each
 
 MAX_POINTS = 20_000  #: points the page gets at most (a larger selection is sampled)
 EXTREMES = 100  #: rows with the highest and the lowest y that a sample always keeps
@@ -510,6 +510,8 @@ class Browser:
     def timeseries(self, query: dict) -> dict:
         """A stored time series, every k-th sample (at most MAX_SAMPLES)."""
         case = one(query, "case")
+        if not CASE_ID.fullmatch(case):
+            raise ParameterError("case", case, "is not a case id (letters, digits, _ and - only)")
         try:
             df = load_timeseries(self.store.path, case)
         except KeyError:
@@ -525,7 +527,10 @@ class Browser:
         return [str(p) for p in self.figures(case_id)]
 
     def figures(self, case_id: str) -> list:
-        """The FE figures of a case in the run folders under ``runs`` (``<run>/figures/*_<case_id>.png``)."""
+        """The FE figures of a case in the run folders under ``runs`` (``<run>/figures/*_<case_id>.png``);
+        ParameterError for a ``case`` that is no case id (no pattern, no path reaches the disk)."""
+        if not CASE_ID.fullmatch(case_id):
+            raise ParameterError("case", case_id, "is not a case id (letters, digits, _ and - only)")
         found = []
         for root in self.runs:
             if root.is_dir():

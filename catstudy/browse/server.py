@@ -40,6 +40,9 @@ class Handler(BaseHTTPRequestHandler):
     def do_GET(self):  # noqa: N802 - the standard library's name
         url = urlsplit(self.path)
         query = parse_qs(url.query, keep_blank_values=True)
+        if not self.local_host():
+            self.json(403, {"error": "catstudy browse answers pages of 127.0.0.1 and localhost only"})
+            return
         try:
             if url.path in ("/", "/index.html"):
                 self.send(200, page_html(), "text/html; charset=utf-8")
@@ -58,6 +61,12 @@ class Handler(BaseHTTPRequestHandler):
         except Exception as e:  # noqa: BLE001 - one line in the terminal and on the page, the server goes on
             print(f"catstudy browse: {url.path}: {type(e).__name__}: {e}", file=sys.stderr)
             self.json(500, {"error": f"{type(e).__name__}: {e}"})
+
+    def local_host(self) -> bool:
+        """The request names this machine (a page elsewhere whose name resolves to 127.0.0.1,
+        DNS rebinding, sends its own name in Host and is refused)."""
+        host = (self.headers.get("Host") or "").rsplit(":", 1)[0]
+        return host in ("127.0.0.1", "localhost")
 
     def figure(self, query: dict) -> None:
         found = self.server.browser.figures(one(query, "case"))

@@ -30,7 +30,9 @@ small columns and the footers; :meth:`Store.summary_records` the same as dicts),
 """
 from __future__ import annotations
 
+import errno
 import os
+import re
 import sys
 import time
 import uuid
@@ -214,13 +216,21 @@ class Store:
             return None
 
     def read_checked(self, f: Path, read):
-        """``read(f)``; None after quarantining ``f`` when it cannot be read; raises
-        :class:`Vanished` when ``f`` is gone."""
+        """``read(f)``; None after quarantining ``f`` when it is damaged; raises
+        :class:`Vanished` when ``f`` is gone. Only a file that a plain decode of every row
+        group also fails on is damaged: an error of the machine (memory, open files,
+        permissions) or of ``read`` itself is raised, and the file stays."""
         try:
             return read(f)
+        except (MemoryError, PermissionError):
+            raise
         except Exception as e:  # noqa: BLE001 - pyarrow raises several types for damaged files
             if not f.exists():  # compacted, or moved by a concurrent reader
                 raise Vanished(f) from e
+            if isinstance(e, OSError) and e.errno in (errno.EMFILE, errno.ENFILE, errno.ENOMEM):
+                raise
+            if read is not _decode_row_groups and _decodes(f):
+                raise
             self.quarantine(f, e)
             return None
 
@@ -367,6 +377,15 @@ def _largest(column: str, pf) -> str | None:
     return max(tops, default=None)
 
 
+def _decodes(f: Path) -> bool:
+    """True when every row group of ``f`` decodes."""
+    try:
+        _decode_row_groups(f)
+    except Exception:  # noqa: BLE001 - any failure: damaged
+        return False
+    return True
+
+
 def _decode_row_groups(f: Path) -> int:
     import pyarrow.parquet as pq
 
@@ -403,9 +422,16 @@ def load(path, columns=None, **filters) -> pd.DataFrame:
     return df.reset_index(drop=True)
 
 
+CASE_ID = re.compile(r"[0-9A-Za-z_-]{1,64}")  #: a case id (grid.case_id: 16 hex digits): no path, no pattern
+
+
 def load_timeseries(path, case_id: str) -> pd.DataFrame:
+    """The stored time series of ``case_id`` (KeyError when none; a string that is no case id
+    is no case: nothing outside the store is ever read)."""
     import pandas as pd
 
+    if not isinstance(case_id, str) or not CASE_ID.fullmatch(case_id):
+        raise KeyError(f"{case_id!r} is not a case id (letters, digits, _ and - only)")
     files = list((Path(path) / "timeseries").glob(f"experiment=*/model=*/{case_id}.parquet"))
     if not files:
         raise KeyError(f"no time series stored for case_id={case_id} under {path}")
