@@ -85,6 +85,10 @@ def test_fe_sweep_stores_resumes_and_draws(tmp_path):
     sweep = pd.read_parquet(tmp_path / "run" / "sweep.parquet")
     assert {"passes", "passes_sigma", "passes_mean_force"} <= set(sweep.columns)
     assert not set(sweep.columns) & set(RENAMED)  # one name per quantity: no statistic copied under a second name
+    import pyarrow.parquet as pq
+
+    for part in (tmp_path / "st").rglob("part-*.parquet"):  # as written, before any reader maps a former name
+        assert not set(pq.read_schema(part).names) & set(RENAMED), part
     assert len(list((tmp_path / "run" / "figures").glob("fe_FEPC_*kmh_*.png"))) == 2
     parts = sorted((tmp_path / "st").rglob("part-*.parquet"))
     run_cli(args[:-1] + [f"hydra.run.dir={tmp_path / 'run2'}"], cwd=tmp_path)

@@ -138,12 +138,14 @@ def _merge(store: Store, folder: Path, files: list[Path]) -> Path:
 
 
 def _replaces(files: list[Path]) -> list[str]:
-    """The names ``files`` stand for: themselves, and what those that are compacted replace."""
+    """The names ``files`` stand for: themselves, and what those that are compacted replace
+    and is still on disk (a part a kill left behind; what is gone needs no name, so the
+    list does not grow with every compaction)."""
     names = []
     for f in files:
         names.append(f.name)
         if f.name.startswith(COMPACT_PREFIX):
-            names.extend(replaced_names(f))
+            names.extend(n for n in replaced_names(f) if (f.parent / n).exists())
     return names
 
 

@@ -149,7 +149,8 @@ def nonsmooth_profile(cfg: dict, catenary: dict):
     """The nonsmooth k(x) of the paper's statics for a catenary (the sweep's stiffness
     settings), its table shared with the sweeps through the store's cache."""
     case = {"catenary": catenary, "stiffness": dict(cfg["stiffness"], name="nonsmooth")}
-    cache = context_for(Store(cfg["store"]["path"]), progress=False).cache
+    store = Store(cfg["store"]["path"]) if cfg["store"].get("write", True) else None
+    cache = context_for(store, progress=False).cache
     return oned.stiffness_profile(case, oned.cached_nonsmooth_table(case, cache))[0]
 
 

@@ -176,12 +176,13 @@ def _modal_pass(update, seg_type, seg_offset, bnd, type_meb, type_mbe, lam, Dinv
             zf[b[sl]] += o[sl]
 
 
-@njit(cache=True, fastmath=True)
+@njit(cache=True, fastmath={"reassoc"})
 def _modal_pass_4(update, mbe, lam, Dinv, eta, etad, etadd, h_eta, x0, x1, x2, x3, y0, y1, y2_, y3,
                   cM, a0, a1, a2, alpha, beta, dt):
     """:func:`_modal_pass` on one substructure of 4 boundary slots (its modes' slices;
     ``x`` the slots' c_M u_B, ``y`` their history yt_B); returns its 4 entries of zf.
-    Reassociated (fastmath): the sums over the modes are vectorised."""
+    Reassociated (fastmath reassoc only: no assumption on NaN or inf): the sums over the modes
+    are vectorised."""
     hdt = 0.5 * dt
     o0 = o1 = o2 = o3 = 0.0
     for m in range(eta.size):
