@@ -6,6 +6,7 @@ Hydra's run directory (``hydra.run.dir=DIR``); ``store`` inspects a result store
 """
 from __future__ import annotations
 
+import os
 import signal
 import sys
 from pathlib import Path
@@ -92,10 +93,12 @@ def _run_multirun(name: str, argv: list[str]) -> None:
     from .paths import conf_dir
 
     overrides = hydra_argv(name, argv)
+    swept = [o for o in overrides if o not in ("-m", "--multirun")]
     try:
-        compose_config(first_job_overrides([o for o in overrides if o not in ("-m", "--multirun")]), job_name=name)
+        first = compose_config(first_job_overrides(swept), job_name=name)
     except ParameterError as e:
         _refuse(name, e)
+    _share_cores_among_jobs(first.hydra.launcher, swept)
     sys.argv = [f"catstudy-{name}", *overrides]
 
     @hydra.main(config_path=str(conf_dir()), config_name="catstudy", version_base="1.3")
@@ -114,6 +117,25 @@ def _run_multirun(name: str, argv: list[str]) -> None:
         print(f"interrupted: the multirun stopped; the cases its jobs finished are in the store, rerun to resume",
               file=sys.stderr)
         sys.exit(130)
+
+
+def _share_cores_among_jobs(launcher, overrides: list[str]) -> None:
+    """The joblib launcher runs a multirun's jobs in processes at once: tell them how many
+    (:data:`~.framework.execute.SHARING_PROCESSES_ENV`, inherited by its workers) so that a
+    sweep's parallel.n_jobs=-1 takes its share of the cores, not all of them."""
+    from hydra.core.override_parser.overrides_parser import OverridesParser
+
+    from .framework.execute import SHARING_PROCESSES_ENV, cores, sharing_processes
+
+    if "joblib" not in str(launcher.get("_target_", "")).lower():
+        return
+    jobs = 1
+    for o in OverridesParser.create().parse_overrides(overrides):
+        if o.is_sweep_override():
+            jobs *= len(list(o.sweep_string_iterator()))
+    n = int(launcher.get("n_jobs", -1))
+    at_once = min(jobs, cores() + 1 + n if n < 0 else n)  # joblib's n_jobs: -1 every core, -2 all but one
+    os.environ[SHARING_PROCESSES_ENV] = str(max(1, at_once) * sharing_processes())
 
 
 def _has(argv, key: str) -> bool:

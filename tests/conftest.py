@@ -8,6 +8,10 @@ import pytest
 
 _SESSION_CACHE = pytest.StashKey[tuple]()
 
+# the test workers share the cores: a sweep's parallel.n_jobs=-1 (the default) takes its share
+# (catstudy.framework.execute.SHARING_PROCESSES_ENV), also in the commands the tests run
+os.environ.setdefault("CATSTUDY_SHARING_PROCESSES", os.environ.get("PYTEST_XDIST_WORKER_COUNT", "1"))
+
 
 def pytest_configure(config):
     """One machine cache of small shared data (stiffness tables) for the session, not the

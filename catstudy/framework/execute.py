@@ -7,8 +7,10 @@ from __future__ import annotations
 
 import os
 import signal
+import sys
 import threading
 import time
+from contextlib import contextmanager
 from datetime import datetime, timezone
 
 import numpy as np
@@ -20,6 +22,10 @@ from .provenance import code_provenance
 
 BACKENDS = ("auto", "threads", "loky", "dask", "sequential")
 SMALL_SWEEP_STEPS = 2e5  #: below this many integration steps a sweep runs in this thread (no pool to start)
+#: how many processes of one run share this machine's cores at once (the jobs of a Hydra multirun
+#: on the joblib launcher, set by the CLI for them; test workers): parallel.n_jobs=-1 takes its share
+SHARING_PROCESSES_ENV = "CATSTUDY_SHARING_PROCESSES"
+WORKER_KINDS = {"threads": "threads", "loky": "loky processes", "dask": "dask workers"}
 
 
 class Terminated(KeyboardInterrupt):
@@ -210,7 +216,7 @@ def check_parallel(parallel: dict) -> None:
     if backend == "dask" and not parallel.get("scheduler"):
         raise ParameterError("parallel.scheduler", parallel.get("scheduler"),
                              "the dask backend needs a scheduler address")
-    n = parallel.get("n_jobs", 1)
+    n = parallel.get("n_jobs", -1)
     if not isinstance(n, int) or isinstance(n, bool) or n == 0 or n < -1:
         raise ParameterError("parallel.n_jobs", n, "must be a positive integer or -1 (all cores)")
 
@@ -222,13 +228,51 @@ def cores() -> int:
         return os.cpu_count() or 1
 
 
+_sharing_lock = threading.Lock()
+_sharing_threads = [1]  #: threads of this process that may each run a sweep at once (sharing_cores)
+
+
+@contextmanager
+def sharing_cores(threads: int):
+    """Sweeps started inside run in one of ``threads`` threads that run at once (Optuna's
+    trials with optimize.n_jobs): with parallel.n_jobs=-1 each takes its share of the cores."""
+    threads = max(1, int(threads))
+    with _sharing_lock:
+        _sharing_threads[0] *= threads
+    try:
+        yield
+    finally:
+        with _sharing_lock:
+            _sharing_threads[0] //= threads
+
+
+def sharing_processes() -> int:
+    """Processes sharing the cores (:data:`SHARING_PROCESSES_ENV`, 1 when unset)."""
+    value = os.environ.get(SHARING_PROCESSES_ENV, "1")
+    if not value.isdigit() or int(value) < 1:
+        raise ParameterError(SHARING_PROCESSES_ENV, value, "must be a positive integer (processes sharing the cores)")
+    return int(value)
+
+
+def worker_count(n_jobs: int, available: int | None = None, processes: int | None = None,
+                 threads: int | None = None) -> int:
+    """The workers of a sweep: ``n_jobs`` as given, or for -1 this process's share of the
+    ``available`` cores (its affinity) among the ``processes`` (multirun jobs) and
+    ``threads`` (Optuna trials) that run sweeps at once, at least 1."""
+    if n_jobs != -1:
+        return int(n_jobs)
+    available = cores() if available is None else available
+    processes = sharing_processes() if processes is None else processes
+    threads = _sharing_threads[0] if threads is None else threads
+    return max(1, available // (processes * threads))
+
+
 def choose_backend(chunked: list[list[dict]], costs_total: float, parallel: dict) -> tuple[str, int]:
     """(backend, workers): ``auto`` runs a small sweep (or one chunk, or n_jobs=1) in this
     thread, a sweep whose every family releases the GIL in threads (no process to start),
     any other in loky processes."""
     check_parallel(parallel)
-    n = int(parallel.get("n_jobs", 1))
-    n = cores() if n == -1 else n
+    n = worker_count(int(parallel.get("n_jobs", -1)))
     backend = parallel.get("backend", "auto")
     if backend in ("threads", "loky") and (n == 1 or len(chunked) <= 1):
         return "sequential", 1
@@ -335,6 +379,8 @@ def execute(chunked: list[list[dict]], shared: dict, context: RunContext, parall
     cases = [c for ch in chunked for c in ch]
     families = {f.name: f for f in families_of(cases)}
     total = len(cases)
+    if backend != "sequential":
+        print(f"sweep: {total} cases on {n} {WORKER_KINDS[backend]}", file=sys.stderr, flush=True)
     bar = tqdm(total=total, unit="case", disable=not parallel.get("progress", True) or total == 0,
                smoothing=0.1, dynamic_ncols=True)
 

@@ -169,7 +169,7 @@ class SimulationConf:
 
 @dataclass
 class ParallelConf:
-    n_jobs: int = 1
+    n_jobs: int = -1  # -1: every core of this process (its share in a joblib multirun or of Optuna's trial threads)
     backend: str = "auto"  # auto (threads where the kernels release the GIL, else loky) | threads | loky | dask | sequential
     scheduler: Optional[str] = None  # dask scheduler address, e.g. tcp://127.0.0.1:8786
     chunk_steps: float = 5.0e5  # integration steps per task (~0.1 s: joblib overhead ~1-2 %)

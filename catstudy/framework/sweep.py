@@ -12,7 +12,7 @@ from typing import TYPE_CHECKING
 from ..errors import ParameterError
 from ..models import RunContext, family_of
 from . import grid
-from .execute import Runner, SweepInterrupted, chunks, execute, import_in_background
+from .execute import Runner, SweepInterrupted, chunks, execute, import_in_background, worker_count
 from .inputs import pin_inputs
 from .provenance import code_provenance
 from .store import Store, atomic_write_parquet
@@ -175,7 +175,7 @@ def run_cases(cases: list[dict], cfg: dict, out_dir: Path | None = None, memos: 
     runner.warm_up(todo)  # every check passed: kernels, modal bases, caches
     writer = _Writer(store, want_ts, float(store_cfg.get("flush_seconds", 5.0)))
     costs = [grid_steps(c) for c in todo]
-    chunked = chunks(todo, costs, float(par.get("chunk_steps", 5e5)), int(par.get("n_jobs", 1))) if todo else []
+    chunked = chunks(todo, costs, float(par.get("chunk_steps", 5e5)), worker_count(int(par.get("n_jobs", -1)))) if todo else []
     interrupted = False
     previous = signal.getsignal(signal.SIGINT)
     import_in_background()  # the store's writer, while the kernels run

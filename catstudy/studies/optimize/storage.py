@@ -18,6 +18,7 @@ import optuna
 import pandas as pd
 
 from ...errors import ConvergenceError, ParameterError
+from ...framework.execute import sharing_cores
 from ...hashing import digest
 
 #: what a trial raises for a design that cannot be computed: a value refused (ParameterError),
@@ -182,8 +183,10 @@ def optimize(study, objective, cfg: dict) -> None:
     optuna.logging.set_verbosity(optuna.logging.WARNING)
     before = {t.number for t in study.get_trials(deepcopy=False) if t.state.is_finished()}
     n = int(opt["n_trials"])
-    study.optimize(objective, n_trials=n, n_jobs=int(opt.get("n_jobs", 1)), catch=INFEASIBLE,
-                   show_progress_bar=bool(cfg["parallel"].get("progress", True)))
+    threads = int(opt.get("n_jobs", 1))
+    with sharing_cores(threads):  # a trial's sweep takes its share of the cores
+        study.optimize(objective, n_trials=n, n_jobs=threads, catch=INFEASIBLE,
+                       show_progress_bar=bool(cfg["parallel"].get("progress", True)))
     mine = [t for t in study.get_trials(deepcopy=False) if t.state.is_finished() and t.number not in before]
     if n > 0 and mine and all(t.state == optuna.trial.TrialState.FAIL for t in mine):
         reason = mine[0].user_attrs.get("fail_reason", "unknown")
