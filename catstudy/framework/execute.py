@@ -5,6 +5,7 @@ Workers keep no module-level state (loky reuses them between jobs).
 """
 from __future__ import annotations
 
+import itertools
 import os
 import signal
 import sys
@@ -25,6 +26,7 @@ SMALL_SWEEP_STEPS = 2e5  #: below this many integration steps a sweep runs in th
 #: how many processes of one run share this machine's cores at once (the jobs of a Hydra multirun
 #: on the joblib launcher, set by the CLI for them; test workers): parallel.n_jobs=-1 takes its share
 SHARING_PROCESSES_ENV = "CATSTUDY_SHARING_PROCESSES"
+THREAD_TASKS_IN_FLIGHT = 4  #: cases queued per thread (more: the rows of every finished case held at once)
 WORKER_KINDS = {"threads": "threads", "loky": "loky processes", "dask": "dask workers"}
 
 
@@ -317,12 +319,21 @@ def _threads(chunked, shared, context, record, on_result, bar, n):
     done: queue.SimpleQueue = queue.SimpleQueue()
     memo: dict = {}  # the chunks' cases (and so their sections' ids) live until this returns
     pool = ThreadPoolExecutor(max_workers=n, thread_name_prefix="catstudy")
-    try:  # one case per task: nothing to amortise in a thread, and the last tasks end together
-        futures = [pool.submit(run_chunk, [case], shared, context, record, memo=memo) for ch in chunked for case in ch]
-        for fut in futures:
-            fut.add_done_callback(done.put)
-        for _ in futures:
+    todo = (case for ch in chunked for case in ch)
+    pending = 0
+
+    def submit(count):  # one case per task: nothing to amortise in a thread, and the last tasks end together
+        nonlocal pending
+        for case in itertools.islice(todo, count):
+            pool.submit(run_chunk, [case], shared, context, record, memo=memo).add_done_callback(done.put)
+            pending += 1
+
+    try:  # a few tasks per thread in flight: a finished case's rows are held only until handed on
+        submit(THREAD_TASKS_IN_FLIGHT * n)
+        while pending:
             res = _next_done(done).result()
+            pending -= 1
+            submit(1)
             on_result(res)
             bar(res)
     finally:
