@@ -231,6 +231,10 @@ def time_kernels(cases):
     t0 = time.perf_counter()
     mins = [minimal_kernel(*m) for _, _, m, _ in prepared]
     t_min = time.perf_counter() - t0
+    from design_grid import threaded
+    from catstudy.framework.execute import cores
+
+    t_min_all = min(threaded(lambda m: minimal_kernel(*m), [p[2] for p in prepared], cores()) for _ in range(3))
     t0 = time.perf_counter()
     ours = [run(*a)[0] for run, a, _, _ in prepared]
     t_kernel = time.perf_counter() - t0
@@ -241,7 +245,7 @@ def time_kernels(cases):
     wc = [i for i, (c, *_) in enumerate(cases) if c["model"].endswith("WC")]
     dev = max(abs(mins[i][0] / sims[i]["f_max_N"] - 1) for i in wc)
     assert all(o[0] == s["f_max_N"] for o, s in zip(ours, sims))
-    return t_min, t_kernel, t_sim, steps, dev, sims
+    return t_min, t_min_all, t_kernel, t_sim, steps, dev, sims
 
 
 def time_cli(*extra):
@@ -249,12 +253,12 @@ def time_cli(*extra):
     times = []
     with tempfile.TemporaryDirectory() as d:
         env = dict(os.environ, CATSTUDY_CACHE_DIR=f"{d}/machine")  # this run's own machine cache
-        for i in range(2):  # warm-up into a throwaway store, then timed into a fresh one
+        for i in range(4):  # warm-up into a throwaway store, then timed into fresh ones: the best of 3
             t0 = time.perf_counter()
             subprocess.run([*cmd, f"store.path={d}/store{i}"], cwd=d, check=True, capture_output=True, text=True,
                            env=env)
             times.append(time.perf_counter() - t0)
-    return times[1]
+    return min(times[1:])
 
 
 def main():
@@ -267,6 +271,7 @@ def main():
     ap.add_argument("--no-cli", action="store_true")
     args = ap.parse_args()
     from catstudy.dynamics.simulate import SimulationSettings, simulate, step_counts
+    from catstudy.framework.execute import cores
 
     if not args.quick:
         with tempfile.TemporaryDirectory() as cache:
@@ -277,18 +282,21 @@ def main():
         rec.say(f"start-up to the first simulate(), warm: {startup_seconds():.2f} s")
 
     cases = paper_cases()
-    t_min, t_kernel, t_sim, steps, dev, sims = time_kernels(cases)
-    rows = [("minimal kernel (4 states, no event location)", t_min), ("catstudy kernel", t_kernel),
-            ("catstudy simulate() per case", t_sim)]
+    t_min, t_min_all, t_kernel, t_sim, steps, dev, sims = time_kernels(cases)
+    n = cores()
+    rows = [("minimal kernel (4 states, no event location)", t_min, t_min), ("catstudy kernel", t_kernel, t_min),
+            ("catstudy simulate() per case", t_sim, t_min),
+            (f"minimal kernel on {n} cores (threads, best of 3)", t_min_all, t_min_all)]
     if not args.no_cli:
-        rows.append((f"CLI catstudy sweep experiment=paper_sweep ({os.cpu_count()} cores; goal <= 1.2x)", time_cli()))
+        rows.append((f"CLI catstudy sweep experiment=paper_sweep ({n} cores; goal <= 1.2x)", time_cli(), t_min_all))
         if not args.quick:
-            rows.append(("CLI, parallel.n_jobs=1", time_cli("parallel.n_jobs=1")))
+            rows.append(("CLI, parallel.n_jobs=1 (against 1 core)", time_cli("parallel.n_jobs=1"), t_min))
             rows.append(("CLI fixed cost: one case (models=[SSNC] speeds_kmh=[450])",
-                         time_cli("models=[SSNC]", "speeds_kmh=[450]")))
-    rec.say(f"paper sweep: {len(cases)} cases, {steps / 1e6:.1f} M RK4 steps, warm; kernels on 1 core")
-    for name, t in rows:
-        rec.say(f"  {name:58s} {t:7.2f} s  {t / t_min:5.2f}x  ({steps / t / 1e6:5.1f} M steps/s)")
+                         time_cli("models=[SSNC]", "speeds_kmh=[450]"), t_min))
+    rec.say(f"paper sweep: {len(cases)} cases, {steps / 1e6:.1f} M RK4 steps, warm; each ratio against the minimal "
+            f"kernel on the same cores (1, or {n}); CLI timings the best of 3; load average {os.getloadavg()[0]:.1f}")
+    for name, t, base in rows:
+        rec.say(f"  {name:58s} {t:7.2f} s  {t / base:5.2f}x  ({steps / t / 1e6:5.1f} M steps/s)")
     rec.say(f"  (minimal kernel f_max within {dev:.1e} of catstudy's on the WC models: it switches contact only "
           "at step ends)")
 

@@ -94,3 +94,20 @@ def test_a_joblib_multirun_gives_each_job_its_share(tmp_path):
     shown = [line for line in r.stderr.splitlines() if line.startswith("sweep: ")]
     workers = execute.cores() // 2
     assert shown == ([f"sweep: 4 cases on {workers} threads"] * 2 if workers > 1 else []), r.stderr[-2000:]
+
+
+def test_progress_lines_where_stderr_is_no_terminal(capsys):
+    """A log gets a line every PROGRESS_LINE_S seconds (rate, time left), not a bar."""
+    now = [0.0]
+    progress = execute.ProgressLines(100, True, every_s=10, clock=lambda: now[0])
+    now[0] = 5.0
+    progress.update(10)  # too soon
+    now[0] = 10.0
+    progress.update(10)
+    now[0] = 12.0
+    progress.update(30)  # too soon after the last line
+    assert capsys.readouterr().err == "sweep: 20 of 100 cases, 2.0 cases/s, 40 s left\n"
+    now[0] = 30.0
+    progress.update(50)  # the end: nothing left to tell
+    execute.ProgressLines(100, False, every_s=0, clock=lambda: now[0]).update(1)  # progress off
+    assert capsys.readouterr().err == ""

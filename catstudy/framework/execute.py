@@ -26,6 +26,7 @@ SMALL_SWEEP_STEPS = 2e5  #: below this many integration steps a sweep runs in th
 #: how many processes of one run share this machine's cores at once (the jobs of a Hydra multirun
 #: on the joblib launcher, set by the CLI for them; test workers): parallel.n_jobs=-1 takes its share
 SHARING_PROCESSES_ENV = "CATSTUDY_SHARING_PROCESSES"
+PROGRESS_LINE_S = 10.0  #: a sweep whose stderr is not a terminal says how far it is this often
 THREAD_TASKS_IN_FLIGHT = 4  #: cases queued per thread (more: the rows of every finished case held at once)
 WORKER_KINDS = {"threads": "threads", "loky": "loky processes", "dask": "dask workers"}
 
@@ -379,6 +380,28 @@ def _joblib(chunked, shared, context, record, on_result, bar, backend, n, parall
             client.close()
 
 
+class ProgressLines:
+    """A sweep's progress where stderr is not a terminal (a log, a batch job): a line every
+    :data:`PROGRESS_LINE_S` seconds with the rate and the time left, in place of a bar."""
+
+    def __init__(self, total: int, shown: bool, every_s: float | None = None, clock=time.monotonic):
+        self.total, self.shown, self.done, self.clock = total, shown, 0, clock
+        self.every_s = PROGRESS_LINE_S if every_s is None else every_s
+        self.started = self.last = clock()
+
+    def update(self, n: int) -> None:
+        self.done += n
+        now = self.clock()
+        if self.shown and now - self.last >= self.every_s and self.done < self.total:
+            self.last = now
+            rate = self.done / max(now - self.started, 1e-9)
+            print(f"sweep: {self.done} of {self.total} cases, {rate:.1f} cases/s, "
+                  f"{(self.total - self.done) / rate:.0f} s left", file=sys.stderr, flush=True)
+
+    def close(self) -> None:
+        pass
+
+
 def execute(chunked: list[list[dict]], shared: dict, context: RunContext, parallel: dict, on_result,
             record_timeseries=False, cost_total: float = float("inf")) -> str:
     """Run the chunks (their families warmed up: :meth:`Runner.warm_up`);
@@ -392,8 +415,9 @@ def execute(chunked: list[list[dict]], shared: dict, context: RunContext, parall
     total = len(cases)
     if backend != "sequential":
         print(f"sweep: {total} cases on {n} {WORKER_KINDS[backend]}", file=sys.stderr, flush=True)
-    bar = tqdm(total=total, unit="case", disable=not parallel.get("progress", True) or total == 0,
-               smoothing=0.1, dynamic_ncols=True)
+    shown = bool(parallel.get("progress", True)) and total > 0
+    bar = (tqdm(total=total, unit="case", smoothing=0.1, dynamic_ncols=True) if shown and sys.stderr.isatty()
+           else ProgressLines(total, shown))
 
     def advance(res):  # a chunk's (row, ts) list: count cases, not rows
         bar.update(sum(1 for row, _ in res if row.get("pantograph_index", 0) == 0))
