@@ -111,3 +111,21 @@ def test_progress_lines_where_stderr_is_no_terminal(capsys):
     progress.update(50)  # the end: nothing left to tell
     execute.ProgressLines(100, False, every_s=0, clock=lambda: now[0]).update(1)  # progress off
     assert capsys.readouterr().err == ""
+
+
+def test_optuna_trial_threads_take_their_share(monkeypatch):
+    """optimize.n_jobs=2: each trial (in one of Optuna's 2 threads) gets half the cores."""
+    import optuna
+
+    from catstudy.studies.optimize import storage
+
+    monkeypatch.delenv(SHARING_PROCESSES_ENV, raising=False)
+    seen = []
+
+    def objective(trial):
+        seen.append(worker_count(-1, available=8))
+        return trial.suggest_float("x", 0.0, 1.0)
+
+    storage.optimize(optuna.create_study(), objective, {"optimize": {"n_trials": 4, "n_jobs": 2},
+                                                        "parallel": {"progress": False}})
+    assert seen == [4] * 4 and worker_count(-1, available=8) == 8
