@@ -275,13 +275,14 @@ def _result_table(cases, store, writer, out_dir, cfg):
 
     ids = [c["case_id"] for c in cases]
     df = writer.rows(ids)  # a sweep that ran every case itself need not read them back
+    writer.frames.clear()  # the parts are in df now: one copy of the rows, not two
     if df is None:
         df = store.load(experiment=cases[0]["experiment"]) if cases else pd.DataFrame()
         df = df[df["case_id"].isin(ids)] if len(df) else df
     if len(df):
         df = with_assessment(df, cfg)
         order = ["model", "speed_kmh", "config_json"] + (["pantograph_index"] if "pantograph_index" in df else [])
-        df = df.sort_values(order).reset_index(drop=True)
+        df = df.sort_values(order, ignore_index=True)
     if out_dir is not None:
         atomic_write_parquet(df, Path(out_dir) / "sweep.parquet")
     return df
