@@ -116,6 +116,10 @@ def main():
         rec.value(name.split(" (")[0], t)
     rec.say(f"  every run: minimal {', '.join(f'{t:.2f}' for t in t_min)} s; catstudy kernel "
             f"{', '.join(f'{t:.2f}' for t in t_ours)} s; CLI {', '.join(f'{t:.2f}' for t in t_cli)} s")
+    paired = [c / m for c, m in zip(t_cli, t_min)]  # each repeat's own: the load changes between repeats
+    rec.say(f"  CLI / minimal kernel within each repeat: {', '.join(f'{r:.2f}' for r in paired)}x (min "
+            f"{min(paired):.2f}x); CLI / catstudy kernel: {', '.join(f'{c / o:.2f}' for c, o in zip(t_cli, t_ours))}x")
+    rec.value("cli_over_minimal_paired_min", min(paired))
     rec.say(f"the CLI's rows hold simulate()'s statistics bit for bit ({len(stats)} columns x {len(rows)} rows): {same}")
     rec.value("cli_over_minimal", min(t_cli) / tm)
     rec.save()
