@@ -98,7 +98,7 @@ def _run_multirun(name: str, argv: list[str]) -> None:
         first = compose_config(first_job_overrides(swept), job_name=name)
     except ParameterError as e:
         _refuse(name, e)
-    _share_cores_among_jobs(first.hydra.launcher, swept)
+    share_cores_among_jobs(first.hydra.launcher, swept)
     sys.argv = [f"catstudy-{name}", *overrides]
 
     @hydra.main(config_path=str(conf_dir()), config_name="catstudy", version_base="1.3")
@@ -119,7 +119,7 @@ def _run_multirun(name: str, argv: list[str]) -> None:
         sys.exit(130)
 
 
-def _share_cores_among_jobs(launcher, overrides: list[str]) -> None:
+def share_cores_among_jobs(launcher, overrides: list[str]) -> None:
     """The joblib launcher runs a multirun's jobs in processes at once: tell them how many
     (:data:`~.framework.execute.SHARING_PROCESSES_ENV`, inherited by its workers) so that a
     sweep's parallel.n_jobs=-1 takes its share of the cores, not all of them."""

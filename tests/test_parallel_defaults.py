@@ -7,7 +7,7 @@ import sys
 import pytest
 from conftest import compose
 
-from catstudy.cli import _share_cores_among_jobs
+from catstudy.cli import share_cores_among_jobs
 from catstudy.errors import ParameterError
 from catstudy.framework import execute
 from catstudy.framework.execute import SHARING_PROCESSES_ENV, sharing_cores, worker_count
@@ -51,13 +51,13 @@ def test_joblib_multirun_tells_its_jobs(monkeypatch):
     monkeypatch.setattr(execute, "cores", lambda: 8)
     monkeypatch.delenv(SHARING_PROCESSES_ENV, raising=False)
     joblib = {"_target_": "hydra_plugins.hydra_joblib_launcher.joblib_launcher.JoblibLauncher", "n_jobs": -1}
-    _share_cores_among_jobs(joblib, ["model=SSNC,NSWC,SSWC", "speeds_kmh=[100]"])
+    share_cores_among_jobs(joblib, ["model=SSNC,NSWC,SSWC", "speeds_kmh=[100]"])
     assert os.environ[SHARING_PROCESSES_ENV] == "3"  # 3 jobs at once: 8 // 3 = 2 workers each
     monkeypatch.delenv(SHARING_PROCESSES_ENV)
-    _share_cores_among_jobs(dict(joblib, n_jobs=2), ["model=SSNC,NSWC,SSWC"])
+    share_cores_among_jobs(dict(joblib, n_jobs=2), ["model=SSNC,NSWC,SSWC"])
     assert os.environ[SHARING_PROCESSES_ENV] == "2"
     monkeypatch.delenv(SHARING_PROCESSES_ENV)
-    _share_cores_among_jobs({"_target_": "hydra._internal.core_plugins.basic_launcher.BasicLauncher"},
+    share_cores_among_jobs({"_target_": "hydra._internal.core_plugins.basic_launcher.BasicLauncher"},
                             ["model=SSNC,NSWC"])  # one job after the other
     assert SHARING_PROCESSES_ENV not in os.environ
 
@@ -129,3 +129,23 @@ def test_optuna_trial_threads_take_their_share(monkeypatch):
     storage.optimize(optuna.create_study(), objective, {"optimize": {"n_trials": 4, "n_jobs": 2},
                                                         "parallel": {"progress": False}})
     assert seen == [4] * 4 and worker_count(-1, available=8) == 8
+
+
+def test_threads_hold_a_few_cases_per_thread(monkeypatch):
+    """A threaded sweep queues a few cases per thread, not all: the rows of a finished case
+    are held only until handed on (memory bounded by the threads, not by the sweep)."""
+    started, ahead = [], []
+
+    def run_chunk(chunk, *args, **kwargs):
+        started.append(chunk[0])
+        return [({"case_id": chunk[0]}, None)]
+
+    monkeypatch.setattr(execute, "run_chunk", run_chunk)
+    handed = []
+
+    def on_result(res):
+        handed.append(res)
+        ahead.append(len(started) - len(handed))
+
+    execute.run_in_threads([list(range(500))], {}, None, False, on_result, lambda res: None, 2)
+    assert len(handed) == 500 and max(ahead) <= execute.THREAD_TASKS_IN_FLIGHT * 2

@@ -309,7 +309,7 @@ def _sequential(chunked, shared, context, record, on_result, bar):
         bar(res)
 
 
-def _threads(chunked, shared, context, record, on_result, bar, n):
+def run_in_threads(chunked, shared, context, record, on_result, bar, n):
     """Cases in a thread pool: the kernels release the GIL, and nothing is pickled or
     started. Each finished case is queued by its thread (the main thread waits on one queue,
     not on every pending future) and the section columns are built once for all threads.
@@ -426,7 +426,7 @@ def execute(chunked: list[list[dict]], shared: dict, context: RunContext, parall
         if backend == "sequential":
             _sequential(chunked, shared, context, record_timeseries, on_result, advance)
         elif backend == "threads":
-            _threads(chunked, shared, context, record_timeseries, on_result, advance, n)
+            run_in_threads(chunked, shared, context, record_timeseries, on_result, advance, n)
         else:
             _joblib(chunked, shared, context, record_timeseries, on_result, advance, backend, n, parallel, families)
     finally:
