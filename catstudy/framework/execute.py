@@ -5,10 +5,13 @@ Workers keep no module-level state (loky reuses them between jobs).
 """
 from __future__ import annotations
 
+import itertools
 import os
 import signal
+import sys
 import threading
 import time
+from contextlib import contextmanager
 from datetime import datetime, timezone
 
 import numpy as np
@@ -20,6 +23,12 @@ from .provenance import code_provenance
 
 BACKENDS = ("auto", "threads", "loky", "dask", "sequential")
 SMALL_SWEEP_STEPS = 2e5  #: below this many integration steps a sweep runs in this thread (no pool to start)
+#: how many processes of one run share this machine's cores at once (the jobs of a Hydra multirun
+#: on the joblib launcher, set by the CLI for them; test workers): parallel.n_jobs=-1 takes its share
+SHARING_PROCESSES_ENV = "CATSTUDY_SHARING_PROCESSES"
+PROGRESS_LINE_S = 10.0  #: a sweep whose stderr is not a terminal says how far it is this often
+THREAD_TASKS_IN_FLIGHT = 4  #: cases queued per thread (more: the rows of every finished case held at once)
+WORKER_KINDS = {"threads": "threads", "loky": "loky processes", "dask": "dask workers"}
 
 
 class Terminated(KeyboardInterrupt):
@@ -210,7 +219,7 @@ def check_parallel(parallel: dict) -> None:
     if backend == "dask" and not parallel.get("scheduler"):
         raise ParameterError("parallel.scheduler", parallel.get("scheduler"),
                              "the dask backend needs a scheduler address")
-    n = parallel.get("n_jobs", 1)
+    n = parallel.get("n_jobs", -1)
     if not isinstance(n, int) or isinstance(n, bool) or n == 0 or n < -1:
         raise ParameterError("parallel.n_jobs", n, "must be a positive integer or -1 (all cores)")
 
@@ -222,13 +231,51 @@ def cores() -> int:
         return os.cpu_count() or 1
 
 
+_sharing_lock = threading.Lock()
+_sharing_threads = [1]  #: threads of this process that may each run a sweep at once (sharing_cores)
+
+
+@contextmanager
+def sharing_cores(threads: int):
+    """Sweeps started inside run in one of ``threads`` threads that run at once (Optuna's
+    trials with optimize.n_jobs): with parallel.n_jobs=-1 each takes its share of the cores."""
+    threads = max(1, int(threads))
+    with _sharing_lock:
+        _sharing_threads[0] *= threads
+    try:
+        yield
+    finally:
+        with _sharing_lock:
+            _sharing_threads[0] //= threads
+
+
+def sharing_processes() -> int:
+    """Processes sharing the cores (:data:`SHARING_PROCESSES_ENV`, 1 when unset)."""
+    value = os.environ.get(SHARING_PROCESSES_ENV, "1")
+    if not value.isdigit() or int(value) < 1:
+        raise ParameterError(SHARING_PROCESSES_ENV, value, "must be a positive integer (processes sharing the cores)")
+    return int(value)
+
+
+def worker_count(n_jobs: int, available: int | None = None, processes: int | None = None,
+                 threads: int | None = None) -> int:
+    """The workers of a sweep: ``n_jobs`` as given, or for -1 this process's share of the
+    ``available`` cores (its affinity) among the ``processes`` (multirun jobs) and
+    ``threads`` (Optuna trials) that run sweeps at once, at least 1."""
+    if n_jobs != -1:
+        return int(n_jobs)
+    available = cores() if available is None else available
+    processes = sharing_processes() if processes is None else processes
+    threads = _sharing_threads[0] if threads is None else threads
+    return max(1, available // (processes * threads))
+
+
 def choose_backend(chunked: list[list[dict]], costs_total: float, parallel: dict) -> tuple[str, int]:
     """(backend, workers): ``auto`` runs a small sweep (or one chunk, or n_jobs=1) in this
     thread, a sweep whose every family releases the GIL in threads (no process to start),
     any other in loky processes."""
     check_parallel(parallel)
-    n = int(parallel.get("n_jobs", 1))
-    n = cores() if n == -1 else n
+    n = worker_count(int(parallel.get("n_jobs", -1)))
     backend = parallel.get("backend", "auto")
     if backend in ("threads", "loky") and (n == 1 or len(chunked) <= 1):
         return "sequential", 1
@@ -262,7 +309,7 @@ def _sequential(chunked, shared, context, record, on_result, bar):
         bar(res)
 
 
-def _threads(chunked, shared, context, record, on_result, bar, n):
+def run_in_threads(chunked, shared, context, record, on_result, bar, n):
     """Cases in a thread pool: the kernels release the GIL, and nothing is pickled or
     started. Each finished case is queued by its thread (the main thread waits on one queue,
     not on every pending future) and the section columns are built once for all threads.
@@ -273,12 +320,21 @@ def _threads(chunked, shared, context, record, on_result, bar, n):
     done: queue.SimpleQueue = queue.SimpleQueue()
     memo: dict = {}  # the chunks' cases (and so their sections' ids) live until this returns
     pool = ThreadPoolExecutor(max_workers=n, thread_name_prefix="catstudy")
-    try:  # one case per task: nothing to amortise in a thread, and the last tasks end together
-        futures = [pool.submit(run_chunk, [case], shared, context, record, memo=memo) for ch in chunked for case in ch]
-        for fut in futures:
-            fut.add_done_callback(done.put)
-        for _ in futures:
+    todo = (case for ch in chunked for case in ch)
+    pending = 0
+
+    def submit(count):  # one case per task: nothing to amortise in a thread, and the last tasks end together
+        nonlocal pending
+        for case in itertools.islice(todo, count):
+            pool.submit(run_chunk, [case], shared, context, record, memo=memo).add_done_callback(done.put)
+            pending += 1
+
+    try:  # a few tasks per thread in flight: a finished case's rows are held only until handed on
+        submit(THREAD_TASKS_IN_FLIGHT * n)
+        while pending:
             res = _next_done(done).result()
+            pending -= 1
+            submit(1)
             on_result(res)
             bar(res)
     finally:
@@ -324,6 +380,28 @@ def _joblib(chunked, shared, context, record, on_result, bar, backend, n, parall
             client.close()
 
 
+class ProgressLines:
+    """A sweep's progress where stderr is not a terminal (a log, a batch job): a line every
+    :data:`PROGRESS_LINE_S` seconds with the rate and the time left, in place of a bar."""
+
+    def __init__(self, total: int, shown: bool, every_s: float | None = None, clock=time.monotonic):
+        self.total, self.shown, self.done, self.clock = total, shown, 0, clock
+        self.every_s = PROGRESS_LINE_S if every_s is None else every_s
+        self.started = self.last = clock()
+
+    def update(self, n: int) -> None:
+        self.done += n
+        now = self.clock()
+        if self.shown and now - self.last >= self.every_s and self.done < self.total:
+            self.last = now
+            rate = self.done / max(now - self.started, 1e-9)
+            print(f"sweep: {self.done} of {self.total} cases, {rate:.1f} cases/s, "
+                  f"{(self.total - self.done) / rate:.0f} s left", file=sys.stderr, flush=True)
+
+    def close(self) -> None:
+        pass
+
+
 def execute(chunked: list[list[dict]], shared: dict, context: RunContext, parallel: dict, on_result,
             record_timeseries=False, cost_total: float = float("inf")) -> str:
     """Run the chunks (their families warmed up: :meth:`Runner.warm_up`);
@@ -335,8 +413,11 @@ def execute(chunked: list[list[dict]], shared: dict, context: RunContext, parall
     cases = [c for ch in chunked for c in ch]
     families = {f.name: f for f in families_of(cases)}
     total = len(cases)
-    bar = tqdm(total=total, unit="case", disable=not parallel.get("progress", True) or total == 0,
-               smoothing=0.1, dynamic_ncols=True)
+    if backend != "sequential":
+        print(f"sweep: {total} cases on {n} {WORKER_KINDS[backend]}", file=sys.stderr, flush=True)
+    shown = bool(parallel.get("progress", True)) and total > 0
+    bar = (tqdm(total=total, unit="case", smoothing=0.1, dynamic_ncols=True) if shown and sys.stderr.isatty()
+           else ProgressLines(total, shown))
 
     def advance(res):  # a chunk's (row, ts) list: count cases, not rows
         bar.update(sum(1 for row, _ in res if row.get("pantograph_index", 0) == 0))
@@ -345,7 +426,7 @@ def execute(chunked: list[list[dict]], shared: dict, context: RunContext, parall
         if backend == "sequential":
             _sequential(chunked, shared, context, record_timeseries, on_result, advance)
         elif backend == "threads":
-            _threads(chunked, shared, context, record_timeseries, on_result, advance, n)
+            run_in_threads(chunked, shared, context, record_timeseries, on_result, advance, n)
         else:
             _joblib(chunked, shared, context, record_timeseries, on_result, advance, backend, n, parallel, families)
     finally:

@@ -12,7 +12,7 @@ from typing import TYPE_CHECKING
 from ..errors import ParameterError
 from ..models import RunContext, family_of
 from . import grid
-from .execute import Runner, SweepInterrupted, chunks, execute, import_in_background
+from .execute import Runner, SweepInterrupted, chunks, execute, import_in_background, worker_count
 from .inputs import pin_inputs
 from .provenance import code_provenance
 from .store import Store, atomic_write_parquet
@@ -175,7 +175,7 @@ def run_cases(cases: list[dict], cfg: dict, out_dir: Path | None = None, memos: 
     runner.warm_up(todo)  # every check passed: kernels, modal bases, caches
     writer = _Writer(store, want_ts, float(store_cfg.get("flush_seconds", 5.0)))
     costs = [grid_steps(c) for c in todo]
-    chunked = chunks(todo, costs, float(par.get("chunk_steps", 5e5)), int(par.get("n_jobs", 1))) if todo else []
+    chunked = chunks(todo, costs, float(par.get("chunk_steps", 5e5)), worker_count(int(par.get("n_jobs", -1)))) if todo else []
     interrupted = False
     previous = signal.getsignal(signal.SIGINT)
     import_in_background()  # the store's writer, while the kernels run
@@ -275,13 +275,14 @@ def _result_table(cases, store, writer, out_dir, cfg):
 
     ids = [c["case_id"] for c in cases]
     df = writer.rows(ids)  # a sweep that ran every case itself need not read them back
+    writer.frames.clear()  # the parts are in df now: one copy of the rows, not two
     if df is None:
         df = store.load(experiment=cases[0]["experiment"]) if cases else pd.DataFrame()
         df = df[df["case_id"].isin(ids)] if len(df) else df
     if len(df):
         df = with_assessment(df, cfg)
         order = ["model", "speed_kmh", "config_json"] + (["pantograph_index"] if "pantograph_index" in df else [])
-        df = df.sort_values(order).reset_index(drop=True)
+        df = df.sort_values(order, ignore_index=True)
     if out_dir is not None:
         atomic_write_parquet(df, Path(out_dir) / "sweep.parquet")
     return df
