@@ -1,9 +1,8 @@
 """parallel.n_jobs: every core by default, its share where sweeps run side by side (the
 jobs of a joblib multirun, Optuna's trial threads), said in one line."""
 import os
-import subprocess
-import sys
 
+import cli_server
 import pytest
 from conftest import compose
 
@@ -85,11 +84,9 @@ def test_a_joblib_multirun_gives_each_job_its_share(tmp_path):
     """Two jobs at once on the joblib launcher: each sweep runs on cores // 2 workers."""
     if execute.cores() < 2:
         pytest.skip("needs 2 cores")
-    env = dict(os.environ, **{SHARING_PROCESSES_ENV: "1"})
-    r = subprocess.run([sys.executable, "-m", "catstudy.cli", "sweep", "-m", "hydra/launcher=joblib",
-                        "model=SSNC,NSWC", "speeds_kmh=[200,250,300,350]", "parallel.progress=false",
-                        f"store.path={tmp_path / 'store'}"], cwd=tmp_path, env=env, capture_output=True,
-                       text=True, timeout=240)
+    env = dict(os.environ, **{SHARING_PROCESSES_ENV: "1"})  # this test process alone: the multirun shares
+    r = cli_server.run(["sweep", "-m", "hydra/launcher=joblib", "model=SSNC,NSWC", "speeds_kmh=[200,250,300,350]",
+                        "parallel.progress=false", f"store.path={tmp_path / 'store'}"], tmp_path, timeout=240, env=env)
     assert r.returncode == 0, r.stderr[-2000:]
     shown = [line for line in r.stderr.splitlines() if line.startswith("sweep: ")]
     workers = execute.cores() // 2
