@@ -18,7 +18,7 @@ from concurrent.futures import ThreadPoolExecutor
 import numpy as np
 
 from _common import Record, compose
-from sweep import minimal_args, minimal_kernel
+from sweep import catstudy_kernel_args, minimal_args, minimal_kernel
 
 
 def grid_overrides(n_c1: int, n_speeds: int) -> list[str]:
@@ -48,16 +48,10 @@ def threaded(fn, jobs, workers: int) -> float:
 
 
 def kernel_jobs(cases):
-    from catstudy.dynamics.simulate import static_state, steady_windows, step_counts
-
     mine, ours = [], []
     for _, system, st in cases:
-        n, iw = step_counts(st, system.stiffness.period)
-        ia, ib = steady_windows(st, system.stiffness.period)
-        run, xs, ks, geo = system.kernel()
-        s0, on = static_state(system)
-        ours.append((run, (system.parameter_tuple(), xs, ks, geo, st.speed, st.dt, n, iw, ia, ib,
-                           tuple(float(v) for v in s0), on, False)))
+        run, args, n, iw = catstudy_kernel_args(system, st)
+        ours.append((run, args))
         mine.append(minimal_args(system, st, n, iw))
     return mine, ours
 

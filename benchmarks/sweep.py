@@ -106,6 +106,18 @@ def minimal_kernel(m1, c1, k1, m2, c2, k2, F2, ks, inv_dx, V, dt, n_steps, i_win
     return fmax, fmin, mean, np.sqrt(max(s2 / cnt - mean * mean, 0.0))
 
 
+def catstudy_kernel_args(system, st):
+    """(catstudy's compiled kernel, its arguments, steps, window start) for one case, as simulate() calls it."""
+    from catstudy.dynamics.simulate import static_state, steady_windows, step_counts
+
+    n, iw = step_counts(st, system.stiffness.period)
+    ia, ib = steady_windows(st, system.stiffness.period)
+    run, xs, ks, geo = system.kernel()
+    s0, on = static_state(system)
+    return run, (system.parameter_tuple(), xs, ks, geo, st.speed, st.dt, n, iw, ia, ib,
+                 tuple(float(v) for v in s0), on, False), n, iw
+
+
 def minimal_args(system, settings, n_steps, i_window):
     p, prof = system.pantograph, system.stiffness
     dx = float(prof.geometry()[2])
@@ -215,16 +227,12 @@ def paper_cases():
 
 
 def time_kernels(cases):
-    from catstudy.dynamics.simulate import simulate, static_state, steady_windows, step_counts
+    from catstudy.dynamics.simulate import simulate
 
     prepared = []
     for case, system, st in cases:
-        n, iw = step_counts(st, system.stiffness.period)
-        ia, ib = steady_windows(st, system.stiffness.period)
-        run, xs, ks, geo = system.kernel()
-        s0, on = static_state(system)
-        prepared.append((run, (system.parameter_tuple(), xs, ks, geo, st.speed, st.dt, n, iw, ia, ib,
-                               tuple(float(v) for v in s0), on, False), minimal_args(system, st, n, iw), n))
+        run, args, n, iw = catstudy_kernel_args(system, st)
+        prepared.append((run, args, minimal_args(system, st, n, iw), n))
     for run, args, margs, _ in prepared[:8]:  # compile / load both
         run(*args[:6], 10, 0, 0, 11, *args[10:])
         minimal_kernel(*margs[:11], 10, 0, *margs[13:])
