@@ -10,7 +10,7 @@ import numpy as np
 from .catenary.smooth import SmoothStiffness
 from .framework import grid
 from .framework.verdicts import assessment_rows
-from .framework.execute import Runner, run_case_rows
+from .framework.execute import Runner
 from .framework.provenance import code_provenance
 from .framework.store import Store, atomic_write_parquet, atomic_write_text
 from .framework.sweep import context_for, identify, run_sweep, warn
@@ -81,7 +81,7 @@ def simulate(cfg: dict, out: Path) -> dict:
     identify(case)
     Store.check_folder(out, "hydra.run.dir")
     family = family_of(case)
-    store = Store(cfg["store"]["path"]) if cfg["store"].get("write", True) else None
+    store = Store.of(cfg["store"])
     runner = Runner(context_for(store, bool(cfg.get("parallel", {}).get("progress", True))))
     runner.prepare([case])
     warn([case])
@@ -165,8 +165,6 @@ def _with_pantographs(df: pd.DataFrame) -> pd.DataFrame:
 
 def sweep(cfg: dict, out: Path) -> pd.DataFrame:
     df = run_sweep(cfg, out)
-    import pandas as pd  # loaded while the kernels ran (framework.execute.import_in_background)
-
     print_table(_with_pantographs(df), cfg)
     cases = df["case_id"].nunique() if "case_id" in df else len(df)
     rows = f", {len(df)} rows" if len(df) != cases else ""

@@ -87,7 +87,7 @@ def s0_rows(cfg: dict, cases: list[dict]) -> pd.DataFrame:
     criteria = criteria_from_dict(cfg["assessment"])
     spacing = float(criteria.s0_spacing_m or design_spacing_m(speed))
     n = int(criteria.s0_pantographs)
-    store = Store(cfg["store"]["path"]) if cfg["store"].get("write", True) else None
+    store = Store.of(cfg["store"])
     context = context_for(store, progress=False)
     lines, runs = {}, []
     for c in cases:

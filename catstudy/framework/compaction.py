@@ -120,8 +120,6 @@ def _batches(store: Store, folder: Path) -> list[list[tuple[Path, int]]]:
 def _merge(store: Store, folder: Path, files: list[Path]) -> Path:
     """One compacted file of ``files`` (streamed, a row group at a time), renamed into
     place, then ``files`` removed."""
-    import pyarrow.parquet as pq
-
     name = f"{COMPACT_PREFIX}{uuid.uuid4().hex}.parquet"
     tmp = folder / f".{name}.{uuid.uuid4().hex}{TMP_SUFFIX}"
     replaces = _replaces(files)

@@ -132,6 +132,11 @@ class Store:
     def __init__(self, path):
         self.path = Path(path)
 
+    @classmethod
+    def of(cls, store_cfg: dict) -> "Store | None":
+        """The store a run's ``store`` section writes to (None with ``store.write=false``)."""
+        return cls(store_cfg.get("path", "results")) if store_cfg.get("write", True) else None
+
     # -- checks made before any work ------------------------------------------------
     @staticmethod
     def check_folder(path: Path, key: str) -> None:

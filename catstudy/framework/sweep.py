@@ -156,7 +156,7 @@ def run_cases(cases: list[dict], cfg: dict, out_dir: Path | None = None, memos: 
     check_output(cfg)
     store_cfg = cfg.get("store", {})
     want_ts = bool(store_cfg.get("timeseries", False))
-    store = Store(store_cfg.get("path", "results")) if store_cfg.get("write", True) else None
+    store = Store.of(store_cfg)
     if store is not None:
         store.check_writable()
     if out_dir is not None:

@@ -149,8 +149,7 @@ def nonsmooth_profile(cfg: dict, catenary: dict):
     """The nonsmooth k(x) of the paper's statics for a catenary (the sweep's stiffness
     settings), its table shared with the sweeps through the store's cache."""
     case = {"catenary": catenary, "stiffness": dict(cfg["stiffness"], name="nonsmooth")}
-    store = Store(cfg["store"]["path"]) if cfg["store"].get("write", True) else None
-    cache = context_for(store, progress=False).cache
+    cache = context_for(Store.of(cfg["store"]), progress=False).cache
     return oned.stiffness_profile(case, oned.cached_nonsmooth_table(case, cache))[0]
 
 

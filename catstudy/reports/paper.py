@@ -130,8 +130,7 @@ def _stiffness(sweep_cfg):
     """Nonsmooth table of the sweep's catenary (as the sweep computes it), its Eq. 10 fit
     and their summary."""
     case = next(c for c in prepare(dict(sweep_cfg, models=["NSNC"], speeds_kmh=sweep_cfg["speeds_kmh"][:1])))
-    store = Store(sweep_cfg["store"]["path"]) if sweep_cfg["store"].get("write", True) else None
-    runner = Runner(context_for(store, progress=False))  # the table the sweeps keep
+    runner = Runner(context_for(Store.of(sweep_cfg["store"]), progress=False))  # the table the sweeps keep
     runner.prepare([case])
     runner.warm_up([case])  # a table computed here is kept for the sweeps
     table = next(iter(oned.stiffness_tables(runner.context).values()))

@@ -160,7 +160,7 @@ def run_calibration(cfg: dict, out: Path) -> dict:
     from .writers import calibration_outputs
 
     write_conf = check_write_conf(cfg["optimize"].get("write_conf"))
-    store = Store(cfg["store"]["path"]) if cfg["store"].get("write", True) else None
+    store = Store.of(cfg["store"])
     objective = CalibrationObjective(cfg, store)
     study = storage.open_study(cfg, objective.definition(), 1, False)
     Runner().warm_up(objective.cases)

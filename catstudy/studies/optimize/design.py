@@ -77,8 +77,7 @@ class PantographObjective:
 
     def setup(self) -> "PantographObjective":
         if self.runner is None:
-            store = self.base["store"]
-            runner = Runner(context_for(Store(store["path"]) if store.get("write", True) else None, False))  # its tables
+            runner = Runner(context_for(Store.of(self.base["store"]), False))  # the store's tables
             runner.prepare(self.cases)
             validate_corners(self.base, self.bounds, _with_pantograph, runner)
             self.runner = runner
@@ -136,7 +135,7 @@ def run_design(cfg: dict, out: Path) -> dict:
     """Validate, open (or resume) the study, run its trials, write the outputs."""
     from .writers import design_outputs
 
-    store = Store(cfg["store"]["path"]) if cfg["store"].get("write", True) else None
+    store = Store.of(cfg["store"])
     objective = PantographObjective(cfg, store)
     study = storage.open_study(cfg, objective.definition(), len(objective.objectives), bool(objective.constraints))
     print(f"optimize: study {cfg['optimize']['study_name']}, {cfg['optimize']['n_trials']} trials of "

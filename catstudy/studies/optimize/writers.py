@@ -324,7 +324,7 @@ def _force_figure(cfg, design, s, path):
     from ...framework.sweep import context_for
     from . import page as rep
 
-    store = Store(cfg["store"]["path"]) if cfg["store"].get("write", True) else None
+    store = Store.of(cfg["store"])
     runner = Runner(context_for(store, False))
     records = {}
     for label, d in ((f"benchmark (trial {s['benchmark']['trial']})", s["benchmark"]),
